@@ -1,0 +1,34 @@
+# The project's commands (see README.md): setup, test, demo, bench.
+# make tracks what changed, so a second `make setup` with nothing changed does nothing.
+
+VENV := .venv
+VENV_STAMP := $(VENV)/.installed
+BUILD_STAMP := install/.built
+SOURCES := $(shell find src -type f -not -path '*/__pycache__/*' -not -path '*/.pytest_cache/*' -not -name '*.pyc')
+
+.PHONY: setup test demo bench lint clean
+
+setup: $(BUILD_STAMP)
+
+$(VENV_STAMP): requirements.txt constraints.txt scripts/setup_venv.sh scripts/fix_cmake_paths.py
+	scripts/setup_venv.sh $(VENV)
+	touch $@
+
+$(BUILD_STAMP): $(VENV_STAMP) $(SOURCES) colcon.meta scripts/build.sh
+	scripts/build.sh
+	touch $@
+
+test: setup
+	scripts/run_tests.sh
+
+demo: setup
+	scripts/run_demo.sh
+
+bench: setup
+	scripts/run_bench.sh
+
+lint: setup
+	scripts/run_tests.sh tests/test_lint.py
+
+clean:
+	rm -rf build install log results

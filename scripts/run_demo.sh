@@ -1,0 +1,3 @@
+#!/usr/bin/env bash
+echo "make demo: not built yet (see the open issues)" >&2
+exit 1

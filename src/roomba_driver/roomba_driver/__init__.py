@@ -1,0 +1,1 @@
+"""The iRobot Open Interface over (Bluetooth) serial: codec, kinematics and the driver node."""

@@ -1,0 +1,54 @@
+"""The graph harness runs real processes and leaves none behind."""
+
+from __future__ import annotations
+
+import pathlib
+import signal
+
+import pytest
+
+from dock_interfaces.msg import DockObservation
+from graph_harness import executable, Graph, GraphError, ROOT
+
+TALKER = ROOT / 'tests' / 'probes' / 'observation_talker.py'
+
+
+def test_close_stops_and_reaps_everything(tmp_path: pathlib.Path) -> None:
+    """A clean node, one that ignores Ctrl-C and one with a child are all gone after close()."""
+    graph = Graph(tmp_path)
+    try:
+        clean = graph.start_python(TALKER, label='clean')
+        stubborn = graph.start_python(TALKER, '--ignore-sigint', label='stubborn')
+        parent = graph.start_python(TALKER, '--spawn-child', label='parent')
+        graph.wait_for_topics(['dock/observation'])
+        graph.collect('dock/observation', DockObservation, 5)
+        assert all(p.poll() is None for p in (clean, stubborn, parent))
+    finally:
+        graph.close()
+    for process in (clean, stubborn, parent):
+        assert not process.group_alive(), f'{process.name} left processes behind'
+    assert clean.popen.returncode == 0, clean.log()
+    assert stubborn.popen.returncode == -signal.SIGTERM
+
+
+def test_graphs_get_distinct_domains(tmp_path: pathlib.Path) -> None:
+    """Two graphs side by side never share a ROS domain."""
+    first, second = Graph(tmp_path), Graph(tmp_path)
+    try:
+        assert first.domain_id != second.domain_id
+        assert first.env['ROS_DOMAIN_ID'] == str(first.domain_id)
+    finally:
+        first.close()
+        second.close()
+
+
+def test_wait_for_missing_topic_fails_clearly(graph: Graph) -> None:
+    """Waiting for a topic nobody publishes raises at the deadline and names the topic."""
+    with pytest.raises(GraphError, match='/nobody/publishes'):
+        graph.wait_for_topics(['nobody/publishes'], timeout_s=0.5)
+
+
+def test_missing_executable_names_the_fix() -> None:
+    """Asking for an executable that is not installed says to build the workspace."""
+    with pytest.raises(GraphError, match='make setup'):
+        executable('dock_sim', 'no_such_node')
