@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Build every package of src/ with colcon into install/, with the per-package settings of
-# colcon.meta.
+# colcon.meta. Extra arguments go to `colcon build` (for example --packages-select dock_sim).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=$PWD/.venv
@@ -10,5 +10,5 @@ export AMENT_PREFIX_PATH=$venv CMAKE_PREFIX_PATH=$venv
 echo 'setup: colcon build'
 # colcon warns that the venv has no local_setup files: true, and harmless for a wheel underlay.
 colcon --log-base log build --base-paths src --build-base build --install-base install \
-  --metas colcon.meta --event-handlers console_cohesion- summary+ status- 2>&1 \
+  --metas colcon.meta --event-handlers console_cohesion- summary+ status- "$@" 2>&1 \
   | { grep -v "doesn't contain any 'local_setup" || true; }
