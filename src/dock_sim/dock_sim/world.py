@@ -76,11 +76,11 @@ class WorldConfig:
     """Reward of every other decision, so the return falls as the steps to the goal grow."""
     max_steps: int = 60
     """Decisions before a trial is cut off (truncated, not terminated)."""
-    start_distance_m: tuple[float, float] = (1.0, 2.6)
+    start_distance_m: tuple[float, float] = (1.2, 2.6)
     """Start distance, uniform in this range."""
     start_position_deg: float = 40.0
     """Start position angle from the wall's normal, uniform in +-this."""
-    start_alpha_deg: float = 40.0
+    start_alpha_deg: float = 30.0
     """Start bearing alpha, uniform in +-this."""
     speed_noise: float = 0.05
     """Relative standard deviation of the speed, drawn once per decision (wheel slip)."""

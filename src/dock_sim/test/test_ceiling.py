@@ -1,0 +1,55 @@
+"""The optimal-policy ceiling and the oracle controller."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from dock_sim.ceiling import (_interpolate, ceiling, evaluate_policy, GridPolicy,
+                              toward_square)
+from dock_sim.world import Outcome, WorldConfig
+
+
+@pytest.fixture(scope='module')
+def default_ceiling():
+    """The ceiling of the default task, solved once for the module."""
+    return ceiling(WorldConfig(), trials=4000)
+
+
+def test_interpolation_is_exact_on_a_plane() -> None:
+    """Bilinear interpolation reproduces a linear function between grid points."""
+    xs, ys = np.linspace(-1, 1, 5), np.linspace(0, 3, 7)
+    table = 2 * xs[:, None] - 3 * ys[None, :] + 1
+    x, y = np.array([-0.9, 0.13, 0.77]), np.array([0.2, 1.55, 2.9])
+    np.testing.assert_allclose(_interpolate(table, xs, ys, x, y), 2 * x - 3 * y + 1)
+
+
+def test_oracle_beats_turning_toward_the_square(default_ceiling) -> None:
+    """The optimal policy docks more often than the obvious controller, and nearly always."""
+    toward = np.mean(evaluate_policy(toward_square, trials=4000) == Outcome.DOCKED)
+    assert default_ceiling.success > toward + 0.03
+    assert default_ceiling.success >= 0.97
+
+
+def test_model_agrees_with_the_simulator(default_ceiling) -> None:
+    """The dynamic programme's predicted success matches the simulated one within 2 points."""
+    assert default_ceiling.model_success == pytest.approx(default_ceiling.success, abs=0.02)
+    assert 0 < default_ceiling.ci95 < 0.01
+
+
+def test_head_on_starts_always_dock() -> None:
+    """Noise-free starts facing the square make a ceiling of exactly 1."""
+    config = dataclasses.replace(WorldConfig(), speed_noise=0.0, turn_noise=0.0,
+                                 start_alpha_deg=0.0)
+    assert ceiling(config, trials=500, alpha_step_deg=2.0, distance_step_m=0.05).success == 1.0
+
+
+def test_grid_policy_acts_on_single_and_batched_observations(default_ceiling) -> None:
+    """The oracle takes one observation or a batch, and turns toward a far square."""
+    policy: GridPolicy = default_ceiling.policy
+    assert policy(np.array([math.radians(40), 2.5])).tolist() == [0]
+    assert policy(np.array([[math.radians(-40), 2.5], [math.radians(40), 2.5]])).tolist() == [
+        1, 0]
