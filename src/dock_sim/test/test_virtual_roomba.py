@@ -1,0 +1,250 @@
+"""The virtual Roomba answers Open Interface bytes on a real pty opened with pyserial."""
+
+from __future__ import annotations
+
+import math
+import pathlib
+import time
+from typing import Iterator
+
+import pytest
+import serial
+
+from dock_sim.virtual_roomba import FULL, OFF, PASSIVE, SAFE, VirtualRoomba
+
+START, SAFE_OP, FULL_OP, STOP = b'\x80', b'\x83', b'\x84', b'\xad'
+
+
+@pytest.fixture
+def robot(tmp_path: pathlib.Path) -> Iterator[VirtualRoomba]:
+    """A virtual Roomba whose port is a symlink, like /dev/rfcomm0."""
+    roomba = VirtualRoomba(tmp_path / 'rfcomm0')
+    try:
+        yield roomba
+    finally:
+        roomba.close()
+
+
+@pytest.fixture
+def port(robot: VirtualRoomba) -> Iterator[serial.Serial]:
+    """The robot's port opened as a driver would, at 115200 baud."""
+    link = serial.Serial(robot.port, 115200, timeout=0)
+    try:
+        yield link
+    finally:
+        link.close()
+
+
+def wait_for(condition, timeout_s: float = 1.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        assert time.monotonic() < deadline, 'condition not met in time'
+        time.sleep(0.005)
+
+
+def read_for(link: serial.Serial, duration_s: float) -> bytes:
+    data = bytearray()
+    deadline = time.monotonic() + duration_s
+    while time.monotonic() < deadline:
+        data += link.read(4096)
+        time.sleep(0.005)
+    return bytes(data)
+
+
+def frames(data: bytes) -> list[bytes]:
+    """Whole frames with a good checksum, found by header, length and checksum."""
+    found, i = [], 0
+    while i + 2 < len(data):
+        end = i + data[i + 1] + 3
+        if data[i] == 19 and end <= len(data) and sum(data[i:end]) % 256 == 0:
+            found.append(data[i:end])
+            i = end
+        else:
+            i += 1
+    return found
+
+
+def test_drive_direct_takes_the_right_wheel_first(robot: VirtualRoomba,
+                                                   port: serial.Serial) -> None:
+    """Drive Direct 0 100 255 156 in Safe mode means right +100, left -100 mm/s."""
+    port.write(START + SAFE_OP + bytes([145, 0, 100, 255, 156]))
+    wait_for(lambda: robot.wheels == (-100, 100))
+    assert robot.mode == SAFE
+
+
+def test_drive_radius_turns_left_when_positive(robot: VirtualRoomba,
+                                                port: serial.Serial) -> None:
+    """Drive -200 mm/s at radius 500 (the spec's example) runs both wheels back, right faster."""
+    port.write(START + FULL_OP + bytes([137, 255, 56, 1, 244]))
+    wait_for(lambda: robot.wheels != (0, 0))
+    left, right = robot.wheels
+    assert (left, right) == (round(-200 * 382.5 / 500), round(-200 * 617.5 / 500))
+    assert robot.mode == FULL
+
+
+def test_commands_are_ignored_until_start(robot: VirtualRoomba, port: serial.Serial) -> None:
+    """In Off mode only Start is obeyed; in Passive, Drive is ignored."""
+    port.write(SAFE_OP + bytes([145, 0, 100, 0, 100]))
+    time.sleep(0.05)
+    assert (robot.mode, robot.wheels) == (OFF, (0, 0))
+    port.write(START + bytes([145, 0, 100, 0, 100]))
+    wait_for(lambda: robot.mode == PASSIVE)
+    time.sleep(0.05)
+    assert robot.wheels == (0, 0)
+
+
+def test_stop_and_start_stop_the_wheels(robot: VirtualRoomba, port: serial.Serial) -> None:
+    """Start drops to Passive and Stop to Off, both with the wheels stopped."""
+    port.write(START + SAFE_OP + bytes([145, 0, 50, 0, 50]))
+    wait_for(lambda: robot.wheels == (50, 50))
+    port.write(START)
+    wait_for(lambda: robot.wheels == (0, 0) and robot.mode == PASSIVE)
+    port.write(STOP)
+    wait_for(lambda: robot.mode == OFF)
+
+
+def test_stream_sends_requested_packets_every_15_ms(robot: VirtualRoomba,
+                                                     port: serial.Serial) -> None:
+    """Stream [35, 22] gives 19, 5, 35, mode, 22, mV high, mV low, checksum about 66 times/s."""
+    port.write(START + SAFE_OP + bytes([148, 2, 35, 22]))
+    data = read_for(port, 0.6)
+    got = frames(data)
+    assert 30 <= len(got) <= 45
+    assert len(data) == 8 * len(got)
+    frame = got[-1]
+    assert frame[:4] == bytes([19, 5, 35, SAFE]) and frame[4] == 22
+    assert 10000 < int.from_bytes(frame[5:7], 'big') < 20000
+
+
+def test_stream_pause_and_stop(robot: VirtualRoomba, port: serial.Serial) -> None:
+    """Pause (150 0) and an empty stream (148 0) both silence the stream; resume restarts it."""
+    port.write(START + bytes([148, 1, 35]))
+    assert frames(read_for(port, 0.1))
+    port.write(bytes([150, 0]))
+    time.sleep(0.05)
+    port.reset_input_buffer()
+    assert read_for(port, 0.1) == b''
+    port.write(bytes([150, 1]))
+    assert frames(read_for(port, 0.1))
+    port.write(bytes([148, 0]))
+    time.sleep(0.05)
+    port.reset_input_buffer()
+    assert read_for(port, 0.1) == b''
+
+
+def test_sensors_and_query_list_answer_once(robot: VirtualRoomba, port: serial.Serial) -> None:
+    """Sensors 35 answers the mode byte; Query List 35, 26 answers 1 + 2 bytes, no header."""
+    port.write(START + bytes([142, 35]))
+    assert read_for(port, 0.1) == bytes([PASSIVE])
+    port.write(bytes([149, 2, 35, 26]))
+    assert read_for(port, 0.1) == bytes([PASSIVE]) + (3000).to_bytes(2, 'big')
+
+
+def test_wheels_integrate_into_pose_and_encoders(robot: VirtualRoomba,
+                                                  port: serial.Serial) -> None:
+    """200 mm/s for about 0.5 s moves 0.1 m ahead and about 0.1 m of encoder counts."""
+    port.write(START + FULL_OP + bytes([149, 1, 43]))
+    before = int.from_bytes(read_for(port, 0.1), 'big', signed=True)
+    port.write(bytes([145, 0, 200, 0, 200]))
+    time.sleep(0.5)
+    port.write(bytes([145, 0, 0, 0, 0]))
+    time.sleep(0.05)
+    x, y, theta = robot.pose
+    assert x == pytest.approx(0.1, abs=0.02)
+    assert y == pytest.approx(0.0, abs=1e-6) and theta == pytest.approx(0.0, abs=1e-6)
+    port.write(bytes([149, 1, 43]))
+    after = int.from_bytes(read_for(port, 0.1), 'big', signed=True)
+    assert (after - before) * math.pi * 0.072 / 508.8 == pytest.approx(x, abs=0.002)
+
+
+def test_safe_mode_cliff_drops_to_passive(robot: VirtualRoomba, port: serial.Serial) -> None:
+    """A cliff in Safe mode stops the wheels and drops to Passive; Full mode drives on."""
+    port.write(START + SAFE_OP + bytes([145, 0, 100, 0, 100]))
+    wait_for(lambda: robot.wheels == (100, 100))
+    robot.world.cliff_front_left = True
+    wait_for(lambda: robot.mode == PASSIVE and robot.wheels == (0, 0))
+    port.write(FULL_OP + bytes([145, 0, 100, 0, 100]))
+    wait_for(lambda: robot.wheels == (100, 100))
+    time.sleep(0.05)
+    assert robot.mode == FULL and robot.wheels == (100, 100)
+
+
+def test_home_base_in_safe_mode_reads_as_docked(robot: VirtualRoomba,
+                                                port: serial.Serial) -> None:
+    """On the Home Base, Safe drops to Passive, packet 34 bit 1 is set and it charges."""
+    port.write(START + SAFE_OP)
+    wait_for(lambda: robot.mode == SAFE)
+    robot.world.on_home_base = True
+    wait_for(lambda: robot.mode == PASSIVE)
+    port.reset_input_buffer()
+    port.write(bytes([149, 3, 34, 21, 23]))
+    assert read_for(port, 0.1) == bytes([2, 2, 0x05, 0xDC])
+
+
+def test_bumps_and_drops_bits(robot: VirtualRoomba, port: serial.Serial) -> None:
+    """Packet 7 carries bump right, bump left, drop right, drop left in bits 0 to 3."""
+    robot.world.bump_left = True
+    robot.world.wheel_drop_right = True
+    port.write(START + bytes([142, 7]))
+    assert read_for(port, 0.1) == bytes([0b0110])
+
+
+def test_garbage_and_cut_frame_faults(robot: VirtualRoomba, port: serial.Serial) -> None:
+    """Injected garbage and a cut frame appear on the wire between good frames."""
+    port.write(START + bytes([148, 1, 35]))
+    read_for(port, 0.05)
+    robot.inject_garbage(b'\xde\xad\xbe\xef')
+    robot.cut_next_frame()
+    data = read_for(port, 0.1)
+    assert b'\xde\xad\xbe\xef' + bytes([19, 2]) in data
+    whole = frames(data)
+    assert whole and len(data) == 4 + 2 + 5 * len(whole)
+
+
+def test_silent_link_drops_both_directions(robot: VirtualRoomba, port: serial.Serial) -> None:
+    """While silent nothing comes out and commands are lost; afterwards the stream resumes."""
+    port.write(START + bytes([148, 1, 35]))
+    read_for(port, 0.05)
+    robot.set_silent(True)
+    time.sleep(0.03)
+    port.reset_input_buffer()
+    port.write(SAFE_OP)
+    assert read_for(port, 0.1) == b''
+    assert robot.mode == PASSIVE
+    robot.set_silent(False)
+    assert frames(read_for(port, 0.1))
+
+
+def test_closed_port_vanishes_and_comes_back(robot: VirtualRoomba, port: serial.Serial) -> None:
+    """Closing the port breaks reads and removes the path; reopening serves a new pty there."""
+    port.write(START + bytes([148, 1, 35]) + FULL_OP + bytes([145, 0, 80, 0, 80]))
+    wait_for(lambda: robot.wheels == (80, 80))
+    robot.close_port()
+    assert not pathlib.Path(robot.port).exists()
+    with pytest.raises(serial.SerialException, match='returned no data|read failed'):
+        read_for(port, 0.1)
+    with pytest.raises(serial.SerialException, match='No such file'):
+        serial.Serial(robot.port, 115200)
+    assert robot.wheels == (80, 80)
+    robot.reopen_port()
+    with serial.Serial(robot.port, 115200, timeout=0) as again:
+        assert frames(read_for(again, 0.1))
+
+
+def test_wrong_baud_rate_gets_no_answer(robot: VirtualRoomba) -> None:
+    """A port opened at 57600 to a 115200 robot hears nothing and is not heard."""
+    with serial.Serial(robot.port, 57600, timeout=0) as wrong:
+        wrong.write(START + bytes([148, 1, 35]))
+        assert read_for(wrong, 0.1) == b''
+    assert robot.mode == OFF
+
+
+def test_baud_command_switches_the_rate(robot: VirtualRoomba, port: serial.Serial) -> None:
+    """After Baud code 10 the robot talks at 57600 only."""
+    port.write(START + bytes([129, 10]))
+    time.sleep(0.05)
+    port.write(bytes([142, 35]))
+    assert read_for(port, 0.1) == b''
+    port.baudrate = 57600
+    port.write(bytes([142, 35]))
+    assert read_for(port, 0.1) == bytes([PASSIVE])
