@@ -1,0 +1,134 @@
+"""The fisheye camera model and the renderer: squares land where the model says."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from dock_sim.camera import CameraModel
+from dock_sim.render import Renderer, Scene
+from dock_sim.world import state_of
+
+CLEAN = Scene(noise_std=0.0, lighting=(1.0, 1.0))
+
+
+def pose_seeing(alpha_deg: float, distance: float, position_deg: float = 0.0) -> np.ndarray:
+    """A robot pose that sees the square at alpha and distance from a position angle."""
+    phi = math.radians(position_deg)
+    x, y = distance * math.cos(phi), distance * math.sin(phi)
+    return np.array([x, y, math.atan2(-y, -x) - math.radians(alpha_deg)])
+
+
+@pytest.mark.parametrize('distortion', [(0.0, 0.0, 0.0, 0.0), (-0.02, 0.005, -0.001, 0.0)])
+def test_projection_matches_opencv_fisheye(distortion) -> None:
+    """In front of the camera, project() is cv2.fisheye.projectPoints."""
+    cam = CameraModel(distortion=distortion)
+    pts = np.random.default_rng(1).uniform([-1, -1, 0.2], [1, 1, 3], (100, 3))
+    ref, _ = cv2.fisheye.projectPoints(pts.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), cam.k,
+                                       np.array(distortion))
+    np.testing.assert_allclose(cam.project(pts), ref.reshape(-1, 2), atol=1e-6)
+
+
+@pytest.mark.parametrize('distortion', [(0.0, 0.0, 0.0, 0.0), (-0.02, 0.005, -0.001, 0.0)])
+def test_rays_invert_the_projection_beyond_90_degrees(distortion) -> None:
+    """Rays through pixels project back to those pixels, also past the optical axis' side."""
+    cam = CameraModel(distortion=distortion)
+    u, v = np.meshgrid(np.linspace(0, 639, 17), np.linspace(0, 479, 13))
+    imaged = np.hypot(u - cam.cx, v - cam.cy) <= 330
+    u, v = u[imaged], v[imaged]
+    rays = cam.rays(u, v)
+    np.testing.assert_allclose(np.linalg.norm(rays, axis=1), 1.0, atol=1e-9)
+    assert (rays[:, 2] < 0).any(), 'the sides of the frame look behind the camera plane'
+    np.testing.assert_allclose(cam.project(rays), np.stack([u, v], 1), atol=1e-6)
+
+
+@pytest.mark.parametrize('alpha_max, distance', [(80.0, 0.7), (80.0, 3.0), (75.0, 0.5),
+                                                 (40.0, 0.18)])
+def test_the_lens_sees_the_state_space(alpha_max: float, distance: float) -> None:
+    """The whole square is in the picture over the state space (up to +-80 deg from 0.7 m)."""
+    renderer = Renderer(scene=CLEAN)
+    for alpha in np.linspace(-alpha_max, alpha_max, 9):
+        assert renderer.square_in_view(pose_seeing(alpha, distance)), (alpha, distance)
+
+
+def test_positive_alpha_puts_the_square_left_of_centre() -> None:
+    """REP-103: a square to the robot's left (alpha > 0) appears left of the image centre."""
+    renderer = Renderer(scene=CLEAN)
+    assert renderer.corners_px(pose_seeing(30.0, 1.5))[:, 0].max() < 319.5
+    assert renderer.corners_px(pose_seeing(-30.0, 1.5))[:, 0].min() > 319.5
+
+
+@pytest.mark.parametrize('alpha, distance, position', [
+    (0.0, 1.0, 0.0), (20.0, 0.6, -20.0), (-45.0, 2.0, 30.0), (60.0, 1.2, 0.0),
+    (-70.0, 0.8, -10.0),
+])
+def test_rendered_corners_lie_where_the_model_projects_them(alpha, distance, position) -> None:
+    """Each corner of the rendered orange region is within a pixel of its projection."""
+    renderer = Renderer(scene=CLEAN, rng=np.random.default_rng(0))
+    pose = pose_seeing(alpha, distance, position)
+    image = renderer.render(pose)
+    mask = cv2.inRange(image, (0, 100, 200), (40, 140, 255))
+    v, u = np.nonzero(mask)
+    assert u.size > 20
+    corners = renderer.corners_px(pose)
+    centre = corners.mean(axis=0)
+    for corner in corners:
+        direction = (corner - centre) / np.linalg.norm(corner - centre)
+        extreme = np.argmax(u * direction[0] + v * direction[1])
+        found = np.array([u[extreme], v[extreme]], dtype=float)
+        assert np.linalg.norm(found - corner) <= 1.5, (corner, found)
+
+
+def test_square_behind_the_camera_is_not_in_view() -> None:
+    """Facing away from the wall, the square is not in the picture and none is drawn."""
+    renderer = Renderer(scene=CLEAN)
+    pose = pose_seeing(180.0, 1.5)
+    assert not renderer.square_in_view(pose)
+    image = renderer.render(pose)
+    assert cv2.countNonZero(cv2.inRange(image, (0, 100, 200), (40, 140, 255))) == 0
+
+
+def test_ground_truth_state_of_a_rendered_pose() -> None:
+    """The helper poses really are at the alpha and distance asked for."""
+    alpha, distance = state_of(*pose_seeing(-45.0, 2.0, 30.0))
+    assert math.degrees(float(alpha)) == pytest.approx(-45.0)
+    assert float(distance) == pytest.approx(2.0)
+
+
+def test_noise_lighting_and_seed() -> None:
+    """Noise has the configured spread; the same seed renders the same frame."""
+    pose = pose_seeing(10.0, 1.5)
+    clean = Renderer(scene=CLEAN).render(pose).astype(float)
+    noisy_scene = Scene(noise_std=6.0, lighting=(1.0, 1.0))
+    noisy = Renderer(scene=noisy_scene, rng=np.random.default_rng(3)).render(pose)
+    spread = (noisy.astype(float) - clean)[100:400, 100:500].std()
+    assert spread == pytest.approx(6.0, rel=0.15)
+    again = Renderer(scene=noisy_scene, rng=np.random.default_rng(3)).render(pose)
+    np.testing.assert_array_equal(noisy, again)
+    dim = Renderer(scene=Scene(noise_std=0.0, lighting=(0.5, 0.5))).render(pose)
+    assert dim.mean() < 0.6 * clean.mean()
+
+
+def test_distractors_add_orange_that_is_not_the_square() -> None:
+    """With distractors on, more orange appears than the square alone."""
+    pose = pose_seeing(0.0, 1.5)
+    plain = Renderer(scene=CLEAN).render(pose)
+    busy = Renderer(scene=Scene(noise_std=0.0, lighting=(1.0, 1.0), distractors=True)).render(
+        pose)
+
+    def orange(img: np.ndarray) -> int:
+        return cv2.countNonZero(cv2.inRange(img, (0, 100, 200), (40, 140, 255)))
+
+    assert orange(busy) > 1.5 * orange(plain)
+
+
+def test_camera_info_names_the_model() -> None:
+    """CameraInfo content: equidistant model, K from the intrinsics, projection P = [K | 0]."""
+    info = CameraModel().camera_info()
+    assert info['distortion_model'] == 'equidistant'
+    assert len(info['d']) == 4
+    assert info['k'] == [180.0, 0.0, 319.5, 0.0, 180.0, 239.5, 0.0, 0.0, 1.0]
+    assert info['p'][3] == 0.0 and info['p'][0] == 180.0
