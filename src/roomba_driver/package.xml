@@ -15,6 +15,7 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-serial</exec_depend>
 
+  <test_depend>dock_sim</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
