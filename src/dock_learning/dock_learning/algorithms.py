@@ -1,0 +1,74 @@
+"""The registry of learners by name, with hyperparameter overrides and loading saved agents."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import typing
+from typing import Any
+
+import numpy as np
+
+from dock_learning.agent import Agent, read_saved
+from dock_learning.errors import ConfigError
+from dock_learning.lspi_agents import Lspi, LspiConfig, LspiPlus, LspiPlusConfig
+from dock_learning.tabular import (DynaQ, DynaQConfig, DynaQPS, DynaQPSConfig, DynaQPSDE,
+                                   DynaQPSDEConfig, QLearning, QLearningConfig)
+
+__all__ = ['ALGORITHMS', 'PAPER_ALGORITHMS', 'load_agent', 'make_agent', 'make_config']
+
+ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
+    'lspi_plus': (LspiPlus, LspiPlusConfig()),
+    'lspi': (Lspi, LspiConfig()),
+    'q_learning': (QLearning, QLearningConfig()),
+    'dyna_q': (DynaQ, DynaQConfig()),
+    'dyna_q_ps': (DynaQPS, DynaQPSConfig()),
+    'dyna_q_ps_de': (DynaQPSDE, DynaQPSDEConfig()),
+    # The paper's own settings exactly: Eq. 3's basis, epsilon 0.4, gamma 0.9.
+    'lspi_paper': (Lspi, LspiConfig(basis='paper')),
+    'lspi_plus_paper': (LspiPlus, LspiPlusConfig(basis='paper')),
+}
+"""name -> (agent class, default configuration)."""
+
+PAPER_ALGORITHMS = ('lspi_plus', 'lspi', 'q_learning', 'dyna_q', 'dyna_q_ps', 'dyna_q_ps_de')
+"""The six learners of the paper's Fig. 5, what `--algorithms all` runs."""
+
+
+def _coerce(value: Any, hint: Any) -> Any:
+    """Turn JSON or command-line values (lists) back into a field's tuple type."""
+    if typing.get_origin(hint) is tuple and isinstance(value, (list, tuple)):
+        return tuple(tuple(v) if isinstance(v, list) else v for v in value)
+    return value
+
+
+def make_config(name: str, **overrides: Any) -> Any:
+    """The default configuration of algorithm name with some fields replaced."""
+    if name not in ALGORITHMS:
+        raise ConfigError(f'unknown algorithm {name!r}; known: {", ".join(ALGORITHMS)}')
+    default = ALGORITHMS[name][1]
+    hints = typing.get_type_hints(type(default))
+    unknown = sorted(set(overrides) - set(hints))
+    if unknown:
+        raise ConfigError(f'{name} has no hyperparameter(s) {unknown}; known: {sorted(hints)}')
+    return dataclasses.replace(default, **{k: _coerce(v, hints[k])
+                                           for k, v in overrides.items()})
+
+
+def make_agent(name: str, low: np.ndarray, high: np.ndarray, n_actions: int,
+               rng: np.random.Generator, **overrides: Any) -> Agent:
+    """A fresh learner called name for the state box [low, high] and n_actions actions."""
+    config = make_config(name, **overrides)
+    if n_actions < 2:
+        raise ConfigError(f'a learner needs at least 2 actions, got {n_actions}')
+    agent = ALGORITHMS[name][0](config, low, high, n_actions, rng)
+    agent.algorithm = name
+    return agent
+
+
+def load_agent(path: str | os.PathLike) -> Agent:
+    """The agent Agent.save() wrote to path, generator state included."""
+    meta, arrays = read_saved(path)
+    agent = make_agent(meta['algorithm'], np.array(meta['low']), np.array(meta['high']),
+                       meta['n_actions'], np.random.default_rng(), **meta['config'])
+    agent.restore(meta, arrays)
+    return agent

@@ -1,0 +1,461 @@
+"""The paper's simulated experiment (Section V.C, Fig. 5), over many seeds.
+
+Protocol: every `eval_every` learning trials, learning stops and `eval_trials` trials run with
+the greedy policy; the fraction that docked is recorded, with Fig. 3's average reward per step
+and average actions to the goal. Each (algorithm, seed) run is independent, so runs go to a
+process pool. Evaluation starts depend on the seed and the evaluation point only, so every
+algorithm is measured on the same starts (common random numbers).
+
+Any Gymnasium-style environment works through `--env MODULE:FACTORY` (see main()). The state
+box comes from the env's `observation_low`/`observation_high`, else from a Gymnasium
+`observation_space` with finite bounds, else from `--state-low`/`--state-high`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import csv
+import dataclasses
+import importlib
+import json
+import math
+import multiprocessing
+import os
+import pathlib
+import sys
+import time
+import zlib
+from typing import Any, Callable, Sequence
+
+import numpy as np
+from scipy import stats
+
+from dock_learning.algorithms import ALGORITHMS, PAPER_ALGORITHMS, make_agent, make_config
+from dock_learning.errors import ConfigError
+
+__all__ = [
+    'ExperimentConfig', 'RunResult', 'evaluate', 'load_factory', 'main', 'run_experiment',
+    'run_one', 'state_bounds', 'summarize', 'trials_to',
+]
+
+
+@dataclasses.dataclass(frozen=True)
+class ExperimentConfig:
+    """What to run: environment, learners, seeds and the evaluation protocol."""
+
+    env: str = 'dock_sim:make_env'
+    """MODULE:FACTORY of a Gymnasium-style environment."""
+    env_kwargs: tuple[tuple[str, Any], ...] = ()
+    """Keyword arguments of the factory, as (name, value) pairs."""
+    algorithms: tuple[str, ...] = PAPER_ALGORITHMS
+    """Registry names of the learners (algorithms.ALGORITHMS)."""
+    seeds: int = 20
+    """Independent runs per learner, seeds 0 .. seeds - 1."""
+    trials: int = 250
+    """Learning trials per run."""
+    eval_every: int = 5
+    """Learning trials between two greedy evaluations (the paper's 5)."""
+    eval_trials: int = 100
+    """Greedy trials per evaluation (the paper's 100)."""
+    params: tuple[tuple[str, str, Any], ...] = ()
+    """Hyperparameter overrides as (algorithm, field, value)."""
+    state_low: tuple[float, ...] | None = None
+    """Lower state bounds when the env gives none."""
+    state_high: tuple[float, ...] | None = None
+    """Upper state bounds when the env gives none."""
+    max_steps: int = 1000
+    """Safety cap on the decisions of one trial, for envs without a time limit."""
+
+    def __post_init__(self) -> None:
+        unknown = [a for a in self.algorithms if a not in ALGORITHMS]
+        if unknown:
+            raise ConfigError(f'unknown algorithm(s) {unknown}; known: {", ".join(ALGORITHMS)}')
+        if self.seeds < 1 or self.trials < 0 or self.eval_every < 1 or self.eval_trials < 1:
+            raise ConfigError('seeds, eval_every and eval_trials must be >= 1, trials >= 0')
+
+
+@dataclasses.dataclass
+class RunResult:
+    """One learner on one seed: the metrics at every evaluation point."""
+
+    algorithm: str
+    seed: int
+    trials: list[int]
+    success: list[float]
+    reward_per_step: list[float]
+    steps_to_goal: list[float]
+    seconds: float
+
+
+def load_factory(spec: str) -> Callable[..., Any]:
+    """Import MODULE:FACTORY and return the factory."""
+    module, sep, name = spec.partition(':')
+    if not sep or not module or not name:
+        raise ConfigError(f'--env must be MODULE:FACTORY, got {spec!r}')
+    try:
+        factory = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as e:
+        raise ConfigError(f'cannot load environment factory {spec!r}: {e}') from e
+    if not callable(factory):
+        raise ConfigError(f'{spec!r} is not callable')
+    return factory
+
+
+def state_bounds(env: Any, low: Sequence[float] | None = None,
+                 high: Sequence[float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The state box: explicit bounds first, then the env's, or a clear error."""
+    if low is not None and high is not None:
+        return np.asarray(low, float), np.asarray(high, float)
+    if hasattr(env, 'observation_low') and hasattr(env, 'observation_high'):
+        return np.asarray(env.observation_low, float), np.asarray(env.observation_high, float)
+    space = getattr(env, 'observation_space', None)
+    if space is not None and hasattr(space, 'low') and hasattr(space, 'high'):
+        lo, hi = np.asarray(space.low, float), np.asarray(space.high, float)
+        if np.isfinite(lo).all() and np.isfinite(hi).all():
+            return lo, hi
+    raise ConfigError('the environment has no observation_low/high nor a bounded '
+                      'observation_space: give --state-low and --state-high')
+
+
+def _seed_of(*parts: Any) -> int:
+    """A stable 32-bit seed from the parts (hash() of a str varies between processes)."""
+    return zlib.crc32(repr(parts).encode())
+
+
+def evaluate(env: Any, agent: Any, n: int, seed: int, max_steps: int) -> tuple[float, ...]:
+    """Run n greedy trials: (success fraction, reward per step, mean actions of docked trials).
+
+    Uses env.batch(n) when the env has it, else runs the trials one after another on env.
+    """
+    if hasattr(env, 'batch'):
+        batch = env.batch(n)
+        obs, _ = batch.reset(seed=seed)
+        done = np.zeros(n, dtype=bool)
+        docked = np.zeros(n, dtype=bool)
+        steps = np.zeros(n)
+        total = 0.0
+        for _ in range(max_steps):
+            obs, reward, terminated, truncated, info = batch.step(agent.greedy_batch(obs))
+            steps += ~done
+            total += float(np.sum(np.where(done, 0.0, reward)))
+            docked |= np.asarray(info['docked'], dtype=bool) & ~done
+            done |= np.asarray(terminated, dtype=bool) | np.asarray(truncated, dtype=bool)
+            if done.all():
+                break
+    else:
+        docked = np.zeros(n, dtype=bool)
+        steps = np.zeros(n)
+        total = 0.0
+        for i in range(n):
+            obs, _ = env.reset(seed=seed if i == 0 else None)
+            for _ in range(max_steps):
+                obs, reward, terminated, truncated, info = env.step(agent.greedy(obs))
+                steps[i] += 1
+                total += float(reward)
+                if terminated or truncated:
+                    docked[i] = bool(info.get('docked', False))
+                    break
+    to_goal = float(steps[docked].mean()) if docked.any() else math.nan
+    return float(docked.mean()), total / max(steps.sum(), 1.0), to_goal
+
+
+def run_one(config: ExperimentConfig, algorithm: str, seed: int) -> RunResult:
+    """Learn with one algorithm on one seed, evaluating as the protocol says."""
+    start = time.perf_counter()
+    factory = load_factory(config.env)
+    kwargs = dict(config.env_kwargs)
+    env = factory(**kwargs)
+    eval_env = env if hasattr(env, 'batch') else factory(**kwargs)
+    low, high = state_bounds(env, config.state_low, config.state_high)
+    overrides = {f: v for a, f, v in config.params if a == algorithm}
+    rng = np.random.default_rng(_seed_of('agent', algorithm, seed))
+    agent = make_agent(algorithm, low, high, int(getattr(env, 'n_actions', 2)), rng,
+                       **overrides)
+    result = RunResult(algorithm, seed, [], [], [], [], 0.0)
+
+    def record(trials: int) -> None:
+        metrics = evaluate(eval_env, agent, config.eval_trials, _seed_of('eval', seed, trials),
+                           config.max_steps)
+        result.trials.append(trials)
+        for series, value in zip((result.success, result.reward_per_step,
+                                  result.steps_to_goal), metrics):
+            series.append(value)
+
+    record(0)
+    env_seed = _seed_of('env', seed)
+    for trial in range(1, config.trials + 1):
+        obs, _ = env.reset(seed=env_seed if trial == 1 else None)
+        for step in range(config.max_steps):
+            action = agent.act(obs)
+            next_obs, reward, terminated, truncated, _ = env.step(action)
+            truncated = bool(truncated) or step == config.max_steps - 1
+            agent.observe(obs, action, reward, next_obs, terminated, truncated)
+            obs = next_obs
+            if terminated or truncated:
+                break
+        agent.end_trial()
+        if trial % config.eval_every == 0:
+            record(trial)
+    result.seconds = time.perf_counter() - start
+    return result
+
+
+def _run_task(task: tuple[ExperimentConfig, str, int]) -> RunResult:
+    return run_one(*task)
+
+
+def trials_to(trials: Sequence[int], mean: Sequence[float], level: float) -> int | None:
+    """The first evaluation point whose mean success reaches level, or None."""
+    for t, m in zip(trials, mean):
+        if m >= level - 1e-12:
+            return int(t)
+    return None
+
+
+def _ci95(values: np.ndarray) -> np.ndarray:
+    """Half-width of the 95% Student-t interval of the mean over axis 0."""
+    n = len(values)
+    if n < 2:
+        return np.zeros(values.shape[1:])
+    return stats.t.ppf(0.975, n - 1) * values.std(axis=0, ddof=1) / math.sqrt(n)
+
+
+def _clean(values: Any) -> list[Any]:
+    """Floats for JSON, NaN as null."""
+    return [None if (isinstance(v, float) and math.isnan(v)) else v
+            for v in np.asarray(values, dtype=float).tolist()]
+
+
+def summarize(results: Sequence[RunResult], algorithms: Sequence[str]) -> dict[str, Any]:
+    """The contract's summary.json content, plus medians and Fig. 3's metrics."""
+    out: dict[str, Any] = {}
+    for name in algorithms:
+        runs = sorted((r for r in results if r.algorithm == name), key=lambda r: r.seed)
+        if not runs:
+            continue
+        trials = runs[0].trials
+        success = np.array([r.success for r in runs])
+        mean = success.mean(axis=0)
+        median = np.median(success, axis=0)
+        with np.errstate(all='ignore'):
+            reward = np.array([r.reward_per_step for r in runs]).mean(axis=0)
+            to_goal = np.nanmean(np.array([r.steps_to_goal for r in runs]), axis=0) \
+                if np.isfinite([r.steps_to_goal for r in runs]).any() \
+                else np.full(len(trials), math.nan)
+        out[name] = {
+            'trials_to_80': trials_to(trials, mean, 0.8),
+            'trials_to_90': trials_to(trials, mean, 0.9),
+            'trials_to_95_median': trials_to(trials, median, 0.95),
+            'curve': {
+                'trials': list(trials),
+                'success_mean': _clean(mean),
+                'success_ci95': _clean(_ci95(success)),
+                'success_median': _clean(median),
+                'reward_per_step_mean': _clean(reward),
+                'actions_to_goal_mean': _clean(to_goal),
+            },
+            'seeds': len(runs),
+            'seconds_per_run': float(np.mean([r.seconds for r in runs])),
+        }
+    return {'algorithms': out}
+
+
+def write_outputs(out_dir: pathlib.Path, summary: dict[str, Any],
+                  results: Sequence[RunResult], ceiling: float | None, plot: bool) -> None:
+    """summary.json, curves.csv (means), runs.csv (every seed) and fig5.png."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / 'summary.json').write_text(json.dumps(summary, indent=1) + '\n')
+    with open(out_dir / 'curves.csv', 'w', newline='') as f:
+        w = csv.writer(f)
+        w.writerow(['algorithm', 'trials', 'success_mean', 'success_ci95', 'success_median',
+                    'reward_per_step_mean', 'actions_to_goal_mean'])
+        for name, entry in summary['algorithms'].items():
+            c = entry['curve']
+            for row in zip(c['trials'], c['success_mean'], c['success_ci95'],
+                           c['success_median'], c['reward_per_step_mean'],
+                           c['actions_to_goal_mean']):
+                w.writerow([name, *row])
+    with open(out_dir / 'runs.csv', 'w', newline='') as f:
+        w = csv.writer(f)
+        w.writerow(['algorithm', 'seed', 'trials', 'success', 'reward_per_step',
+                    'actions_to_goal'])
+        for r in sorted(results, key=lambda r: (r.algorithm, r.seed)):
+            for row in zip(r.trials, r.success, r.reward_per_step, r.steps_to_goal):
+                w.writerow([r.algorithm, r.seed, *row])
+    if plot:
+        plot_curves(summary, out_dir / 'fig5.png', ceiling)
+
+
+def plot_curves(summary: dict[str, Any], path: pathlib.Path, ceiling: float | None) -> None:
+    """Fig. 5's style: % successful docking against learning trials, 95% bands."""
+    import matplotlib
+    matplotlib.use('Agg')
+    from matplotlib import pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for name, entry in summary['algorithms'].items():
+        c = entry['curve']
+        t = np.array(c['trials'])
+        m = 100 * np.array(c['success_mean'], dtype=float)
+        h = 100 * np.array(c['success_ci95'], dtype=float)
+        ax.plot(t, m, label=name, linewidth=1.5)
+        ax.fill_between(t, m - h, m + h, alpha=0.15)
+    if ceiling is not None:
+        ax.axhline(100 * ceiling, color='k', linestyle='--', linewidth=1,
+                   label='optimal policy')
+    ax.set_xlabel('learning trials')
+    ax.set_ylabel('successful docking (%)')
+    ax.set_ylim(0, 100)
+    ax.grid(alpha=0.3)
+    ax.legend(loc='lower right', fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def find_ceiling(config: ExperimentConfig) -> float | None:
+    """The optimal policy's success rate from dock_sim.ceiling, when the env is dock_sim's."""
+    if not config.env.startswith('dock_sim'):
+        return None
+    try:
+        module = importlib.import_module('dock_sim.ceiling')
+    except ImportError:
+        return None
+    value = getattr(module, 'success_rate', None)
+    if callable(value):
+        return float(value(**dict(config.env_kwargs)))
+    return float(value) if isinstance(value, (int, float)) else None
+
+
+def run_experiment(config: ExperimentConfig, jobs: int | None = None,
+                   progress: Callable[[int, int, RunResult], None] | None = None
+                   ) -> tuple[dict[str, Any], list[RunResult]]:
+    """Every (algorithm, seed) run, in a pool of `jobs` processes; (summary, runs)."""
+    tasks = [(config, a, s) for a in config.algorithms for s in range(config.seeds)]
+    jobs = max(1, min(jobs or os.cpu_count() or 1, len(tasks)))
+    results: list[RunResult] = []
+    if jobs == 1:
+        iterator = map(_run_task, tasks)
+        pool = None
+    else:
+        pool = multiprocessing.get_context('fork').Pool(jobs)
+        iterator = pool.imap_unordered(_run_task, tasks)
+    try:
+        for result in iterator:
+            results.append(result)
+            if progress:
+                progress(len(results), len(tasks), result)
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
+    return summarize(results, config.algorithms), results
+
+
+def _literal(text: str) -> Any:
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return text
+
+
+def _floats(text: str | None) -> tuple[float, ...] | None:
+    return None if text is None else tuple(float(v) for v in text.split(','))
+
+
+def parse_args(argv: Sequence[str] | None) -> tuple[ExperimentConfig, argparse.Namespace]:
+    p = argparse.ArgumentParser(
+        prog='experiment', description=__doc__.split('\n\n')[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument('--env', default='dock_sim:make_env', help='MODULE:FACTORY of the env')
+    p.add_argument('--env-arg', action='append', default=[], metavar='NAME=VALUE',
+                   help='keyword argument of the factory (repeatable)')
+    p.add_argument('--algorithms', default='all',
+                   help=f'comma-separated names or all ({",".join(PAPER_ALGORITHMS)}); also '
+                        f'known: {",".join(a for a in ALGORITHMS if a not in PAPER_ALGORITHMS)}')
+    p.add_argument('--seeds', type=int, default=20, help='runs per algorithm')
+    p.add_argument('--trials', type=int, default=250, help='learning trials per run')
+    p.add_argument('--eval-every', type=int, default=5, help='learning trials between evaluations')
+    p.add_argument('--eval-trials', type=int, default=100, help='greedy trials per evaluation')
+    p.add_argument('--out', default='results/experiment', help='output directory')
+    p.add_argument('--jobs', type=int, default=None, help='worker processes (default: all cores)')
+    p.add_argument('--param', action='append', default=[], metavar='ALGO.FIELD=VALUE',
+                   help='hyperparameter override, e.g. lspi.basis=poly (repeatable)')
+    p.add_argument('--state-low', help='comma-separated lower state bounds, if the env has none')
+    p.add_argument('--state-high', help='comma-separated upper state bounds, if the env has none')
+    p.add_argument('--ceiling', type=float, help='success fraction of the optimal policy to draw')
+    p.add_argument('--no-plot', action='store_true', help='skip fig5.png')
+    args = p.parse_args(argv)
+    names: list[str] = []
+    for a in (a.strip() for a in args.algorithms.split(',')):
+        for name in PAPER_ALGORITHMS if a == 'all' else (a,) if a else ():
+            if name not in names:
+                names.append(name)
+    params = []
+    for item in args.param:
+        key, sep, value = item.partition('=')
+        algo, dot, field = key.partition('.')
+        if not sep or not dot:
+            p.error(f'--param must be ALGO.FIELD=VALUE, got {item!r}')
+        params.append((algo, field, _literal(value)))
+    env_kwargs = []
+    for item in args.env_arg:
+        key, sep, value = item.partition('=')
+        if not sep:
+            p.error(f'--env-arg must be NAME=VALUE, got {item!r}')
+        env_kwargs.append((key, _literal(value)))
+    config = ExperimentConfig(
+        env=args.env, env_kwargs=tuple(env_kwargs), algorithms=tuple(names), seeds=args.seeds,
+        trials=args.trials, eval_every=args.eval_every, eval_trials=args.eval_trials,
+        params=tuple(params), state_low=_floats(args.state_low),
+        state_high=_floats(args.state_high))
+    return config, args
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command line: run the experiment, print a table, write the outputs under --out."""
+    try:
+        config, args = parse_args(argv)
+        # Fail fast in this process on a bad env or bad overrides, not in every worker.
+        run_check = dataclasses.replace(config, seeds=1, trials=0, eval_trials=1,
+                                        algorithms=config.algorithms[:1])
+        for name in config.algorithms:
+            make_config(name, **{f: v for a, f, v in config.params if a == name})
+        run_one(run_check, run_check.algorithms[0], 0)
+    except ConfigError as e:
+        print(f'experiment: error: {e}', file=sys.stderr)
+        return 2
+    tty = sys.stderr.isatty()
+    started = time.perf_counter()
+
+    def progress(done: int, total: int, r: RunResult) -> None:
+        elapsed = time.perf_counter() - started
+        line = (f'[{done}/{total}] {r.algorithm} seed {r.seed}: final success '
+                f'{r.success[-1]:.2f} ({r.seconds:.1f} s), {elapsed:.0f} s elapsed')
+        if tty:
+            bar = '#' * int(30 * done / total)
+            print(f'\r[{bar:<30}] {line[:70]:<70}', end='' if done < total else '\n',
+                  file=sys.stderr, flush=True)
+        else:
+            print(line, file=sys.stderr, flush=True)
+
+    summary, results = run_experiment(config, args.jobs, progress)
+    wall = time.perf_counter() - started
+    summary['wall_seconds'] = wall
+    summary['config'] = dataclasses.asdict(config)
+    ceiling = args.ceiling if args.ceiling is not None else find_ceiling(config)
+    summary['ceiling'] = ceiling
+    out = pathlib.Path(args.out)
+    write_outputs(out, summary, results, ceiling, not args.no_plot)
+    print(f'{"algorithm":<16} {"to 80%":>7} {"to 90%":>7} {"final":>6} {"median final":>13}')
+    for name, e in summary['algorithms'].items():
+        c = e['curve']
+        print(f'{name:<16} {str(e["trials_to_80"]):>7} {str(e["trials_to_90"]):>7} '
+              f'{c["success_mean"][-1]:>6.2f} {c["success_median"][-1]:>13.2f}')
+    print(f'wall time {wall:.1f} s; wrote {out}/summary.json, curves.csv, runs.csv'
+          + ('' if args.no_plot else ', fig5.png'))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

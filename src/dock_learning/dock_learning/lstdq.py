@@ -1,0 +1,89 @@
+"""LSTDQ (Eqs. 7-8) and least-squares policy iteration over a batch of samples.
+
+The state-action features are block features: phi(s, a) holds psi(s) in the block of action a
+(see features.py). With psi precomputed for every sample, one LSTDQ iteration is two dense
+matrix products, so 10,000 samples with 30 features take about a millisecond.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+__all__ = ['LspiResult', 'block_features', 'greedy_actions', 'lspi', 'lstdq', 'solve']
+
+
+def block_features(psi: np.ndarray, actions: np.ndarray, n_actions: int) -> np.ndarray:
+    """phi(s, a) of Eq. 1 for every row: psi in the block of its action, zeros elsewhere."""
+    n, k = psi.shape
+    phi = np.zeros((n, n_actions, k))
+    phi[np.arange(n), actions] = psi
+    return phi.reshape(n, n_actions * k)
+
+
+def greedy_actions(psi: np.ndarray, w: np.ndarray, n_actions: int) -> np.ndarray:
+    """argmax_a psi(s) . w_a for every row; ties go to the lowest action."""
+    return np.argmax(psi @ w.reshape(n_actions, -1).T, axis=1)
+
+
+def solve(G: np.ndarray, b: np.ndarray, ridge: float) -> np.ndarray:
+    """Solve G w = b, regularised by ridge * I; SVD least squares if that is still singular.
+
+    Section IV.B: a singular system is solved by SVD, dropping the directions of the smallest
+    singular values. The ridge keeps features no sample touched at weight zero.
+    """
+    A = G + ridge * np.eye(len(G))
+    try:
+        w = np.linalg.solve(A, b)
+        if np.isfinite(w).all():
+            return w
+    except np.linalg.LinAlgError:
+        pass
+    return np.linalg.lstsq(A, b, rcond=1e-10)[0]
+
+
+def lstdq(psi: np.ndarray, actions: np.ndarray, rewards: np.ndarray, psi_next: np.ndarray,
+          next_actions: np.ndarray, absorbing: np.ndarray, n_actions: int, gamma: float,
+          ridge: float, weights: np.ndarray | None = None) -> np.ndarray:
+    """Weights of Q^pi from samples (s, a, r, s'), pi(s') given as next_actions.
+
+    G = sum phi(s,a) (phi(s,a) - gamma phi(s', pi(s')))^T (Eq. 7), b = sum phi(s,a) r (Eq. 8).
+    At an absorbing s' (the task terminated, not a time limit) the next features are zero.
+    `weights` counts each sample that many times (the model-based LSQ uses cell counts).
+    """
+    phi = block_features(psi, actions, n_actions)
+    keep = ~absorbing
+    phi_next = np.zeros_like(phi)
+    phi_next[keep] = block_features(psi_next[keep], next_actions[keep], n_actions)
+    lhs = phi if weights is None else phi * weights[:, None]
+    G = lhs.T @ (phi - gamma * phi_next)  # Eq. 7
+    b = lhs.T @ rewards  # Eq. 8
+    return solve(G, b, ridge)
+
+
+@dataclasses.dataclass
+class LspiResult:
+    """The outcome of one run of policy iteration."""
+
+    w: np.ndarray
+    """Final weights, length n_actions * k."""
+    iterations: int
+    """LSTDQ solves done."""
+    converged: bool
+    """Whether ||w_(i+1) - w_i|| fell below the tolerance before the cap."""
+
+
+def lspi(psi: np.ndarray, actions: np.ndarray, rewards: np.ndarray, psi_next: np.ndarray,
+         absorbing: np.ndarray, n_actions: int, gamma: float, w0: np.ndarray, tol: float,
+         max_iterations: int, ridge: float, weights: np.ndarray | None = None) -> LspiResult:
+    """Policy iteration (Lagoudakis & Parr 2003): LSTDQ, then greedy improvement, repeated."""
+    w = w0
+    for i in range(1, max_iterations + 1):
+        w_new = lstdq(psi, actions, rewards, psi_next, greedy_actions(psi_next, w, n_actions),
+                      absorbing, n_actions, gamma, ridge, weights)
+        converged = np.linalg.norm(w_new - w) < tol
+        w = w_new
+        if converged:
+            return LspiResult(w, i, True)
+    return LspiResult(w, max_iterations, False)
