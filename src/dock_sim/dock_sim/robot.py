@@ -1,0 +1,89 @@
+"""The simulated robot that sim_node drives: commands in, continuous motion out.
+
+`CommandGate` is the robot's safety at its input: a command that is not a finite number or
+exceeds what a Roomba can do is refused (and treated as no command), and without a fresh valid
+command the last one is kept for at most a timeout, then the robot stops. `SimRobot` moves along
+exact arcs for whatever speed and turn rate it is given, with the world's actuation noise drawn
+once per new command.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from dock_sim.world import arc_poses, BatchDockEnv, state_of, WorldConfig
+
+__all__ = ['CommandGate', 'SimRobot']
+
+
+@dataclasses.dataclass
+class CommandGate:
+    """Validate velocity commands and time out stale ones."""
+
+    max_speed_m_s: float = 0.5
+    """Largest forward speed accepted (the Roomba's limit)."""
+    max_turn_rate_rad_s: float = 4.25
+    """Largest turn rate accepted (both wheels at 0.5 m/s over a 0.235 m wheelbase)."""
+    timeout_s: float = 0.5
+    """A command is obeyed for this long after it arrived, then the robot stops."""
+    _command: tuple[float, float] = (0.0, 0.0)
+    _received_s: float = -math.inf
+
+    def offer(self, speed: float, turn_rate: float, now_s: float) -> tuple[str, str] | None:
+        """Take a command at time now_s; return (kind, reason) if refused, None if accepted."""
+        if not (math.isfinite(speed) and math.isfinite(turn_rate)):
+            return 'not_finite', f'command ({speed}, {turn_rate}) is not finite'
+        if abs(speed) > self.max_speed_m_s:
+            return 'speed', f'speed {speed:.3f} m/s exceeds {self.max_speed_m_s} m/s'
+        if abs(turn_rate) > self.max_turn_rate_rad_s:
+            return 'turn_rate', (f'turn rate {turn_rate:.3f} rad/s exceeds '
+                                 f'{self.max_turn_rate_rad_s} rad/s')
+        self._command = (speed, turn_rate)
+        self._received_s = now_s
+        return None
+
+    def command(self, now_s: float) -> tuple[float, float]:
+        """The (speed, turn rate) to apply at now_s: the last valid command, or a stop."""
+        if now_s - self._received_s > self.timeout_s:
+            return 0.0, 0.0
+        return self._command
+
+
+class SimRobot:
+    """A unicycle in the docking world, integrated in closed form."""
+
+    def __init__(self, config: WorldConfig | None = None,
+                 rng: np.random.Generator | None = None) -> None:
+        self.config = config or WorldConfig()
+        self.rng = rng if rng is not None else np.random.default_rng()
+        self._starts = BatchDockEnv(1, self.config, self.rng)
+        self.pose = np.zeros(3)
+        self._command = (0.0, 0.0)
+        self._noisy = (0.0, 0.0)
+        self.reset()
+
+    def reset(self, pose: np.ndarray | None = None) -> np.ndarray:
+        """Put the robot at pose, or at a random start of the world's start distribution."""
+        self.pose = self._starts.sample_poses(1)[:, 0] if pose is None else np.array(
+            pose, dtype=float)
+        return self.pose.copy()
+
+    def state(self) -> tuple[float, float]:
+        """True (alpha, distance) of the square from the robot."""
+        alpha, distance = state_of(*self.pose)
+        return float(alpha), float(distance)
+
+    def drive(self, speed: float, turn_rate: float, dt: float) -> np.ndarray:
+        """Drive for dt seconds at the given command; return the new pose."""
+        if (speed, turn_rate) != self._command:
+            c = self.config
+            speed_noise, turn_noise = self.rng.standard_normal(2)
+            self._command = (speed, turn_rate)
+            self._noisy = (speed * (1 + c.speed_noise * speed_noise),
+                           turn_rate * (1 + c.turn_noise * turn_noise))
+        x, y, theta = arc_poses(*self.pose, *self._noisy, dt)
+        self.pose = np.array([x, y, theta])
+        return self.pose.copy()

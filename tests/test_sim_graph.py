@@ -1,0 +1,87 @@
+"""sim_node in its own process: images, camera info, clock, and REP-103 turning."""
+
+from __future__ import annotations
+
+import math
+
+from dock_interfaces.msg import DockObservation, TrialEvent
+from geometry_msgs.msg import Twist, Vector3
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image
+
+from graph_harness import Graph
+
+SIM_PARAMS = {'real_time_factor': 2.0, 'camera_rate_hz': 10.0, 'seed': 4}
+
+
+def latest_truth(graph: Graph) -> DockObservation:
+    """The newest ground truth after the ones already queued."""
+    return graph.collect('sim/ground_truth', DockObservation, 2)[-1]
+
+
+def test_sim_publishes_camera_and_clock(graph: Graph) -> None:
+    """Frames are 640x480 bgr8 with fisheye camera info, and /clock advances."""
+    graph.start('dock_sim', 'sim_node', params=SIM_PARAMS)
+    graph.wait_for_topics(['camera/image_raw', 'camera/camera_info', 'sim/ground_truth',
+                           '/clock'])
+    frames = graph.collect('camera/image_raw', Image, 3)
+    assert all((f.width, f.height, f.encoding) == (640, 480, 'bgr8') for f in frames)
+    assert all(len(f.data) == f.step * f.height for f in frames)
+    info = graph.collect('camera/camera_info', CameraInfo, 1)[0]
+    assert info.distortion_model == 'equidistant' and info.k[0] > 0
+    ticks = graph.collect('/clock', Clock, 10)
+    times = [t.clock.sec + t.clock.nanosec * 1e-9 for t in ticks]
+    assert all(b > a for a, b in zip(times, times[1:]))
+    truth = latest_truth(graph)
+    assert truth.visible and 1.0 < truth.distance < 2.7
+
+
+def test_positive_turn_rate_shrinks_a_left_alpha(graph: Graph) -> None:
+    """REP-103: angular.z > 0 turns left, so a square on the left (alpha > 0) comes ahead."""
+    graph.start('dock_sim', 'sim_node', params=SIM_PARAMS)
+    graph.wait_for_topics(['sim/ground_truth'])
+    trial = graph.publisher('dock/trial', TrialEvent)
+    truth = latest_truth(graph)
+    for attempt in range(20):
+        if truth.alpha > math.radians(5):
+            break
+        trial.publish(TrialEvent(trial=attempt + 1, outcome=TrialEvent.OUTCOME_TIMED_OUT))
+        graph.spin_for(0.3)
+        truth = latest_truth(graph)
+    assert truth.alpha > math.radians(5), 'no start with the square on the left in 20 resets'
+
+    cmd = graph.publisher('cmd_vel', Twist)
+
+    def drive(turn_rate: float, seconds: float) -> None:
+        for _ in range(int(seconds / 0.1)):
+            cmd.publish(Twist(linear=Vector3(x=0.05), angular=Vector3(z=turn_rate)))
+            graph.spin_for(0.1)
+
+    drive(0.3, 1.0)
+    after_left = latest_truth(graph)
+    assert after_left.alpha < truth.alpha - 0.2
+    drive(-0.3, 1.0)
+    after_right = latest_truth(graph)
+    assert after_right.alpha > after_left.alpha + 0.2
+
+
+def test_bad_commands_are_survived_and_the_robot_stops(graph: Graph) -> None:
+    """NaN and too-fast commands are refused with a warning; without commands it stops."""
+    sim = graph.start('dock_sim', 'sim_node', params=SIM_PARAMS)
+    graph.wait_for_topics(['sim/ground_truth'])
+    cmd = graph.publisher('cmd_vel', Twist)
+    bad = Twist()
+    bad.linear.x = math.nan
+    fast = Twist()
+    fast.linear.x = 3.0
+    for msg in (bad, fast, bad):
+        cmd.publish(msg)
+    graph.spin_for(1.0)
+    before = latest_truth(graph)
+    graph.spin_for(1.0)
+    after = latest_truth(graph)
+    assert sim.poll() is None, sim.log()
+    assert after.distance == before.distance and after.alpha == before.alpha
+    log = sim.log()
+    assert 'not finite' in log and 'exceeds' in log
+    assert log.count('not finite') == 1
