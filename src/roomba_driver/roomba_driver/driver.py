@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import time
-from typing import Any, Callable
+from typing import Any, Callable, NamedTuple
 
 import serial
 
@@ -60,6 +60,13 @@ class DriverConfig:
                 raise ValueError(f'{name} must be positive')
 
 
+class Event(NamedTuple):
+    """Something the log should tell: a link change or a safety stop."""
+
+    warning: bool
+    text: str
+
+
 class LinkState(enum.Enum):
     """What the driver knows about the serial link."""
 
@@ -92,7 +99,7 @@ class RoombaDriver:
         self.frames = 0
         self.bad_checksums = 0
         self.discarded_bytes = 0
-        self._events: list[str] = []
+        self._events: list[Event] = []
         self._serial: Any = None
         self._parser = oi.StreamParser(STREAM_IDS)
         self._next_attempt = clock()
@@ -123,7 +130,7 @@ class RoombaDriver:
         """The wheel speeds last sent, None when unknown (no link)."""
         return self._sent
 
-    def pop_events(self) -> list[str]:
+    def pop_events(self) -> list[Event]:
         """Link and safety events since the last call, for the log."""
         events, self._events = self._events, []
         return events
@@ -149,7 +156,7 @@ class RoombaDriver:
             if self.link is not LinkState.UP:
                 self.link, self._up_since = LinkState.UP, now
                 self._backoff_s = self.config.reconnect_min_s
-                self._events.append(f'link up on {self.config.port}')
+                self._events.append(Event(False, f'link up on {self.config.port}'))
         elif now - max(self._last_frame, self._opened_at) > self.config.link_timeout_s:
             self._lose(now, f'no valid data for {self.config.link_timeout_s} s')
             return states
@@ -222,7 +229,7 @@ class RoombaDriver:
         for name in ('bumped', 'cliff', 'wheel_dropped'):
             if getattr(state, name) and (before is None or not getattr(before, name)):
                 self._hazard_since = now
-                self._events.append(f'{name.replace("_", " ")}: wheels stopped')
+                self._events.append(Event(True, f'{name.replace("_", " ")}: wheels stopped'))
 
     def _send(self, data: bytes) -> bool:
         try:
@@ -236,7 +243,7 @@ class RoombaDriver:
         self._close()
         self._sent = None
         self.sensors = None
-        self._events.append(f'link lost ({reason})')
+        self._events.append(Event(True, f'link lost ({reason})'))
         self._retry_later(now, reason)
 
     def _retry_later(self, now: float, reason: str) -> None:

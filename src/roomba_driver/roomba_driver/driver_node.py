@@ -63,6 +63,7 @@ class DriverNode(Node):
         self.driver = RoombaDriver(self.config.driver)
         self.odometry = WheelOdometry()
         self._flags: tuple[bool, bool, bool, bool] | None = None
+        self._link = self.driver.link
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.odom_pub = self.create_publisher(Odometry, 'odom', 10)
         self.battery_pub = self.create_publisher(BatteryState, 'battery', 10)
@@ -116,7 +117,13 @@ class DriverNode(Node):
     def _on_poll(self) -> None:
         states = self.driver.step()
         for event in self.driver.pop_events():
-            self.get_logger().warning(event)
+            if event.warning:
+                self.get_logger().warning(event.text)
+            else:
+                self.get_logger().info(event.text)
+        if self.driver.link is not self._link:
+            self._link = self.driver.link
+            self.diagnostics_pub.publish(self._diagnostics_msg(self.get_clock().now().to_msg()))
         if not states:
             return
         stamp = self.get_clock().now()

@@ -143,7 +143,7 @@ def test_port_vanishing_is_detected_at_once(robot: VirtualRoomba) -> None:
     detected = run_until(driver, lambda: driver.link is LinkState.DOWN)
     assert detected < 0.1
     assert 'read failed' in driver.reason
-    assert any('link lost' in e for e in driver.pop_events())
+    assert any(e.warning and 'link lost' in e.text for e in driver.pop_events())
 
 
 def test_silent_link_is_detected_within_a_second(robot: VirtualRoomba) -> None:
@@ -213,7 +213,7 @@ def test_bump_stops_forward_motion_but_allows_backing_off(robot: VirtualRoomba) 
     run_until(driver, lambda: robot.wheels == (0, 0), command=(0.1, 0.0))
     run_for(driver, 0.1, command=(0.1, 0.0))
     assert robot.wheels == (0, 0)
-    assert any('bumped' in e for e in driver.pop_events())
+    assert any('bumped' in e.text for e in driver.pop_events())
     run_until(driver, lambda: robot.wheels == (-100, -100), command=(-0.1, 0.0))
 
 
