@@ -9,6 +9,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', ['config/camera_info_sim.yaml']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -21,6 +22,9 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'camera_node = dock_perception.camera_node:main',
+            'perception_node = dock_perception.perception_node:main',
+            'calibrate = dock_perception.calibrate:main',
         ],
     },
 )

@@ -1,0 +1,26 @@
+"""Errors raised by dock_perception."""
+
+from __future__ import annotations
+
+__all__ = ['CalibrationError', 'CameraModelError', 'DockPerceptionError', 'FrameError',
+           'SourceError']
+
+
+class DockPerceptionError(Exception):
+    """Base class of every error dock_perception raises on purpose."""
+
+
+class CameraModelError(DockPerceptionError, ValueError):
+    """A camera model (CameraInfo or its YAML file) that cannot describe a camera."""
+
+
+class FrameError(DockPerceptionError, ValueError):
+    """An image that cannot be read: empty, wrong shape, unsupported encoding, bad step."""
+
+
+class CalibrationError(DockPerceptionError, ValueError):
+    """A paper-estimator calibration that is missing, malformed or degenerate."""
+
+
+class SourceError(DockPerceptionError, OSError):
+    """A video source (device, file, stream) that cannot be opened or read."""

@@ -1,0 +1,207 @@
+"""perception_node: camera images in, the paper's state (alpha, distance) out.
+
+Subscribes `camera/image_raw` and `camera/camera_info`; publishes `dock/observation` (with the
+stamp of the image it came from; visible false when no square is found), `dock/debug_image`
+(the detection drawn, only while someone listens) and `detected_dock_pose` (the square's pose
+in the camera's optical frame, from PnP, when all four corners are seen).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+
+import cv2
+import numpy as np
+import rclpy
+from dock_interfaces.msg import DockObservation
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import CameraInfo, Image
+
+from dock_perception.camera_model import CameraModel
+from dock_perception.errors import (CalibrationError, CameraModelError, DockPerceptionError,
+                                    FrameError)
+from dock_perception.estimators import (INTERPOLATIONS, Estimate, GeometricEstimator,
+                                        PaperEstimator, read_paper_calibration)
+from dock_perception.ros_conversions import (bgr_to_image, camera_info_to_model, image_to_bgr,
+                                             observation, pose_stamped)
+from dock_perception.square_detector import Detection, SquareDetector
+
+ESTIMATORS = ('geometric', 'paper')
+
+
+@dataclasses.dataclass(frozen=True)
+class PerceptionParams:
+    """The node's parameters, read once at start."""
+
+    estimator: str = 'geometric'
+    """`geometric` (camera model, PnP) or `paper` (Eq. 14 and the 1 m / 2 m calibration)."""
+    square_size_m: float = 0.20
+    """Side of the orange square."""
+    camera_forward_m: float = 0.10
+    """How far ahead of the robot's centre the camera sits."""
+    calibration_file: str = ''
+    """Calibration written by `calibrate`, needed by the paper estimator."""
+    interpolation: str = 'linear'
+    """Paper estimator's distance interpolation: `linear` (the paper's) or `inverse`."""
+    warn_period_s: float = 5.0
+    """At most one warning of a kind per this many seconds."""
+
+
+_DESCRIPTIONS = {
+    'estimator': 'geometric (camera model and PnP, default) or paper (Eq. 14, 1 m/2 m '
+                 'calibration)',
+    'square_size_m': 'side of the orange square, metres',
+    'camera_forward_m': "how far ahead of the robot's centre the camera sits, metres",
+    'calibration_file': 'calibration YAML written by `calibrate`, for estimator:=paper',
+    'interpolation': 'paper estimator distance interpolation: linear (the paper) or inverse',
+    'warn_period_s': 'at most one warning of a kind per this many seconds',
+}
+
+
+class PerceptionNode(Node):
+    """Detect the orange square in each image and publish alpha and distance."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('perception', **kwargs)
+        defaults = PerceptionParams()
+        for field in dataclasses.fields(PerceptionParams):
+            self.declare_parameter(field.name, getattr(defaults, field.name),
+                                   ParameterDescriptor(description=_DESCRIPTIONS[field.name]))
+        self.params = PerceptionParams(**{
+            f.name: self.get_parameter(f.name).value
+            for f in dataclasses.fields(PerceptionParams)})
+        p = self.params
+        if p.estimator not in ESTIMATORS:
+            raise ValueError(f'estimator must be one of {ESTIMATORS}, got {p.estimator!r}')
+        if p.interpolation not in INTERPOLATIONS:
+            raise ValueError(f'interpolation must be one of {INTERPOLATIONS}, got '
+                             f'{p.interpolation!r}')
+        if not p.square_size_m > 0:
+            raise ValueError(f'square_size_m must be positive, got {p.square_size_m}')
+        self._paper = None
+        if p.estimator == 'paper':
+            if not p.calibration_file:
+                raise CalibrationError('estimator:=paper needs calibration_file (run calibrate)')
+            self._paper = PaperEstimator(read_paper_calibration(p.calibration_file),
+                                         p.interpolation)
+        self._camera: CameraModel | None = None
+        self._detector = SquareDetector()
+        self._geometric: GeometricEstimator | None = None
+        self._observation_pub = self.create_publisher(DockObservation, 'dock/observation', 10)
+        self._debug_pub = self.create_publisher(Image, 'dock/debug_image',
+                                                qos_profile_sensor_data)
+        self._pose_pub = self.create_publisher(PoseStamped, 'detected_dock_pose', 10)
+        self.create_subscription(CameraInfo, 'camera/camera_info', self._on_camera_info,
+                                 qos_profile_sensor_data)
+        self.create_subscription(Image, 'camera/image_raw', self._on_image_raw,
+                                 qos_profile_sensor_data)
+        self.get_logger().info(
+            f'estimator {p.estimator}, square {p.square_size_m} m, camera '
+            f'{p.camera_forward_m} m ahead of the centre')
+
+    def _warn(self, text: str) -> None:
+        self.get_logger().warning(text, throttle_duration_sec=self.params.warn_period_s)
+
+    def _on_camera_info(self, msg: CameraInfo) -> None:
+        try:
+            camera = camera_info_to_model(msg)
+        except CameraModelError as exc:
+            self._warn(f'ignoring camera_info: {exc}')
+            return
+        if self._camera is not None and _same_camera(self._camera, camera):
+            return
+        self._camera = camera
+        self._detector = SquareDetector(camera=camera)
+        self._geometric = GeometricEstimator(camera, self.params.square_size_m,
+                                             self.params.camera_forward_m)
+        self.get_logger().info(
+            f'camera model: {camera.distortion_model} {camera.width}x{camera.height}, '
+            f'fx {camera.k[0, 0]:.1f}')
+
+    def _on_image_raw(self, msg: Image) -> None:
+        try:
+            bgr = image_to_bgr(msg)
+        except FrameError as exc:
+            self._warn(f'ignoring image: {exc}')
+            return
+        if self._camera is not None and (bgr.shape[1], bgr.shape[0]) != (
+                self._camera.width, self._camera.height):
+            self._warn(f'ignoring image: {bgr.shape[1]}x{bgr.shape[0]} but camera_info says '
+                       f'{self._camera.width}x{self._camera.height}')
+            return
+        if self._paper is None and self._geometric is None:
+            self._warn('no calibrated camera_info received on camera/camera_info yet: the '
+                       'geometric estimator needs one; no observation published')
+            return
+        try:
+            detection = self._detector.detect(bgr)
+        except FrameError as exc:
+            self._warn(f'ignoring image: {exc}')
+            return
+        estimate = None
+        if detection is not None:
+            estimate = self._estimate(detection)
+        self._observation_pub.publish(observation(msg.header, estimate))
+        if self._geometric is not None and detection is not None:
+            geometric = estimate if self._paper is None else self._geometric.estimate(detection)
+            pose = pose_stamped(msg.header, geometric) if geometric is not None else None
+            if pose is not None:
+                self._pose_pub.publish(pose)
+        if self._debug_pub.get_subscription_count() > 0:
+            self._debug_pub.publish(bgr_to_image(draw(bgr, detection, estimate),
+                                                 msg.header.stamp, msg.header.frame_id))
+
+    def _estimate(self, detection: Detection) -> Estimate | None:
+        if self._paper is not None:
+            return self._paper.estimate(detection)
+        return self._geometric.estimate(detection)
+
+
+def _same_camera(a: CameraModel, b: CameraModel) -> bool:
+    return (a.width, a.height, a.distortion_model) == (b.width, b.height, b.distortion_model) \
+        and np.array_equal(a.k, b.k) and np.array_equal(a.d, b.d)
+
+
+def draw(bgr: np.ndarray, detection: Detection | None, estimate: Estimate | None) -> np.ndarray:
+    """Return a copy of the image with the detection and the estimate drawn on it."""
+    out = bgr.copy()
+    if detection is None:
+        cv2.putText(out, 'no square', (10, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (0, 0, 255), 2)
+        return out
+    outline = np.round(detection.outline_px).astype(np.int32).reshape(-1, 1, 2)
+    cv2.polylines(out, [outline], True, (255, 255, 0) if detection.partial else (0, 255, 0), 1)
+    if detection.corners_px is not None:
+        for u, v in detection.corners_px:
+            cv2.circle(out, (int(round(u)), int(round(v))), 3, (255, 0, 255), -1)
+    if estimate is not None:
+        text = (f'alpha {np.degrees(estimate.alpha_rad):+.1f} deg  '
+                f'distance {estimate.distance_m:.2f} m' + ('  partial' if estimate.partial
+                                                           else ''))
+        cv2.putText(out, text, (10, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 255, 0), 2)
+    return out
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    try:
+        node = PerceptionNode()
+    except (ValueError, DockPerceptionError) as exc:
+        rclpy.logging.get_logger('perception').fatal(f'cannot start: {exc}')
+        rclpy.try_shutdown()
+        sys.exit(2)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

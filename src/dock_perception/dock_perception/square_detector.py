@@ -1,0 +1,324 @@
+"""Find the orange square in a bgr8 frame.
+
+The pipeline (Section V.B of the paper detects "an orange square"; these are the steps):
+
+1. Colour: HSV thresholds on a frame shrunk by `downscale` (area averaging), opened with a 3x3
+   kernel so sensor noise leaves no blobs; connected components with their areas. Only the
+   `max_candidates` largest components go further, so the work per frame is bounded even on
+   a frame of pure noise.
+2. Each candidate, largest first, is thresholded again at full resolution in its own region of
+   interest and its outline traced. Checks: area, colour (the outline is filled with orange),
+   solidity (convex), and shape. With a camera model the outline is first undistorted, so a
+   square's edges are straight even through a fisheye: four vertices, its area that of their
+   quadrilateral, and the homography of a unit square onto it has orthogonal columns of equal
+   length, as the image of a square under a pinhole must. Without a camera model the looser
+   image-space checks apply. Discs fail the vertex count and fill, bars fail the squareness.
+3. A square touching the image border is reported as partial, without corners.
+4. Corners to sub-pixel: along each edge the linear score R - B (linear, so blur moves its
+   half-way crossing nowhere) is sampled across the edge; the half-way crossings are the edge
+   points. A line is fitted through them per edge, in undistorted coordinates when the camera
+   is known, and adjacent lines intersect in the corners.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import cv2
+import numpy as np
+
+from dock_perception.camera_model import CameraModel
+from dock_perception.errors import FrameError
+
+__all__ = ['Detection', 'DetectorConfig', 'SquareDetector', 'check_frame', 'cross']
+
+_KERNEL = np.ones((3, 3), np.uint8)
+
+
+@dataclasses.dataclass(frozen=True)
+class DetectorConfig:
+    """Thresholds of the detector; defaults suit the orange BGR (0, 120, 255) of the world."""
+
+    hue_range: tuple[int, int] = (4, 26)
+    """OpenCV hue (0-180) accepted as orange; BGR (0, 120, 255) has hue 14."""
+    min_saturation: int = 120
+    """Minimum HSV saturation of an orange pixel."""
+    min_value: int = 50
+    """Minimum HSV value of an orange pixel (dim light)."""
+    downscale: int = 2
+    """Shrink factor of the first colour pass."""
+    max_candidates: int = 6
+    """At most this many colour blobs are examined per frame, largest first."""
+    min_area_px: float = 30.0
+    """Smallest outline area in full-resolution pixels (a square at 3 m covers about 180)."""
+    min_colour_fill: float = 0.9
+    """Fraction of the pixels inside the outline that must be orange."""
+    min_solidity: float = 0.9
+    """Outline area over its convex hull's area."""
+    approx_epsilon: float = 0.04
+    """Polygon approximation tolerance, as a fraction of the outline's perimeter."""
+    fill_range: tuple[float, float] = (0.9, 1.12)
+    """Undistorted outline area over its quadrilateral's area, camera known."""
+    image_fill_range: tuple[float, float] = (0.85, 1.4)
+    """The same in image space, camera unknown (a fisheye bulges a near square's edges)."""
+    max_side_ratio: float = 1.4
+    """Largest ratio of the homography's column lengths (1 for a square), camera known."""
+    max_skew_cos: float = 0.3
+    """Largest cosine between the homography's columns (0 for a square), camera known."""
+    min_image_side_ratio: float = 0.25
+    """Shortest over longest side of the image quadrilateral, camera unknown."""
+    border_px: int = 2
+    """An outline this close to the image border is partial."""
+    profile_half_px: float = 4.0
+    """Half-length of the profile sampled across an edge."""
+    points_per_edge: int = 24
+    """Profiles sampled per edge."""
+    large_px: int = 96
+    """A blob wider or taller than this (full-resolution pixels) is examined shrunk."""
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.hue_range[0] < self.hue_range[1] <= 180:
+            raise ValueError(f'hue_range must be increasing in [0, 180], got {self.hue_range}')
+        if self.downscale < 1 or self.max_candidates < 1:
+            raise ValueError('downscale and max_candidates must be at least 1')
+
+
+class Detection(NamedTuple):
+    """One detected square, in image pixels (and undistorted when the camera is known)."""
+
+    partial: bool
+    """The square touches the image border: corners are None."""
+    corners_px: np.ndarray | None
+    """(4, 2) corners in pixels: top-left, top-right, bottom-right, bottom-left."""
+    corners_normalized: np.ndarray | None
+    """The same corners undistorted, (x/z, y/z); None without a camera model."""
+    outline_px: np.ndarray
+    """(N, 2) outline of the orange region in pixels."""
+    bbox: tuple[int, int, int, int]
+    """x, y, columns, rows of the orange region."""
+
+
+def check_frame(image: np.ndarray) -> None:
+    """Raise FrameError unless image is a non-empty uint8 HxWx3 array."""
+    if not isinstance(image, np.ndarray) or image.dtype != np.uint8:
+        raise FrameError(f'expected a uint8 numpy image, got {getattr(image, "dtype", image)!r}')
+    if image.ndim != 3 or image.shape[2] != 3:
+        raise FrameError(f'expected an HxWx3 bgr8 image, got shape {image.shape}')
+    if image.shape[0] < 8 or image.shape[1] < 8:
+        raise FrameError(f'image is too small to hold a square: {image.shape[1]}x{image.shape[0]}')
+
+
+class SquareDetector:
+    """Detect the orange square; give it the camera model whenever one is known."""
+
+    def __init__(self, config: DetectorConfig | None = None,
+                 camera: CameraModel | None = None) -> None:
+        self.config = config or DetectorConfig()
+        self.camera = camera
+        c = self.config
+        self._low = np.array([c.hue_range[0], c.min_saturation, c.min_value], np.uint8)
+        self._high = np.array([c.hue_range[1], 255, 255], np.uint8)
+
+    def mask(self, bgr: np.ndarray) -> np.ndarray:
+        """Return the opened orange mask (255 where orange) of a bgr8 image."""
+        hsv = cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV)
+        return cv2.morphologyEx(cv2.inRange(hsv, self._low, self._high), cv2.MORPH_OPEN, _KERNEL)
+
+    def detect(self, image: np.ndarray) -> Detection | None:
+        """Return the largest blob that passes every check, or None."""
+        check_frame(image)
+        c = self.config
+        height, width = image.shape[:2]
+        s = c.downscale
+        small = image if s == 1 else cv2.resize(
+            image, (width // s, height // s), interpolation=cv2.INTER_AREA)
+        count, _, stats, _ = cv2.connectedComponentsWithStats(
+            self.mask(small), connectivity=8, ltype=cv2.CV_16U)
+        areas = stats[1:, cv2.CC_STAT_AREA]
+        margin = int(c.profile_half_px) + 4
+        for index in np.argsort(-areas)[:c.max_candidates]:
+            if areas[index] * s * s < c.min_area_px / 2:
+                break
+            x, y, w, h = stats[index + 1, :4]
+            # A large blob is examined in the shrunk frame: as precise, and the work bounded.
+            scale = s if max(w, h) * s > c.large_px else 1
+            source = small if scale == s else image
+            x, y, w, h = x * s // scale, y * s // scale, w * s // scale, h * s // scale
+            x0, y0 = max(0, x - margin - s), max(0, y - margin - s)
+            x1 = min(source.shape[1], x + w + margin + s)
+            y1 = min(source.shape[0], y + h + margin + s)
+            detection = self._examine(source, scale, x0, y0, x1, y1)
+            if detection is not None:
+                return detection
+        return None
+
+    def _examine(self, source: np.ndarray, scale: int, x0: int, y0: int, x1: int,
+                 y1: int) -> Detection | None:
+        """Check one candidate in a region of source, a frame shrunk by scale."""
+        c = self.config
+        roi = source[y0:y1, x0:x1]
+        mask = self.mask(roi)
+        contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        if not contours:
+            return None
+        contour = max(contours, key=cv2.contourArea)
+        area = cv2.contourArea(contour)
+        if area * scale * scale < c.min_area_px or len(contour) < 8:
+            return None
+        filled = np.zeros_like(mask)
+        cv2.drawContours(filled, [contour], 0, 255, cv2.FILLED)
+        inside = cv2.countNonZero(filled)
+        if cv2.countNonZero(cv2.bitwise_and(filled, mask)) < c.min_colour_fill * inside:
+            return None
+        if area < c.min_solidity * cv2.contourArea(cv2.convexHull(contour)):
+            return None
+        local = contour.reshape(-1, 2).astype(np.float64) + (x0, y0)
+        outline = (local + 0.5) * scale - 0.5
+        bx, by, bw, bh = cv2.boundingRect(contour)
+        bbox = ((bx + x0) * scale, (by + y0) * scale, bw * scale, bh * scale)
+        b = c.border_px / scale
+        if (bx + x0 <= b or by + y0 <= b or bx + x0 + bw >= source.shape[1] - b
+                or by + y0 + bh >= source.shape[0] - b):
+            return Detection(True, None, None, outline, bbox)
+        space = outline
+        if self.camera is not None:
+            rays = self.camera.rays(outline)
+            if np.min(rays[:, 2]) < 0.1:
+                return Detection(True, None, None, outline, bbox)
+            space = rays[:, :2] / rays[:, 2:]
+        vertices = self._quadrilateral(space)
+        if vertices is None:
+            return None
+        n = len(outline)
+        if (vertices[1] - vertices[0]) % n > (vertices[3] - vertices[0]) % n:
+            local, outline, vertices = local[::-1], outline[::-1], n - 1 - vertices
+        points, edge = self._edge_points(roi, mask, x0, y0, local, vertices)
+        points = (points + 0.5) * scale - 0.5
+        if self.camera is None:
+            corners = _intersect_edges(points, edge)
+            return None if corners is None else Detection(False, corners, None, outline, bbox)
+        corners = _intersect_edges(self.camera.normalized(points), edge)
+        if corners is None or not _homography_is_square(corners, c.max_side_ratio,
+                                                          c.max_skew_cos):
+            return None
+        corners_px = self.camera.project(np.column_stack([corners, np.ones(4)]))
+        return Detection(False, corners_px, corners, outline, bbox)
+
+    def _quadrilateral(self, space: np.ndarray) -> np.ndarray | None:
+        """Return outline indices of the four corners (TL, TR, BR, BL), or None if no square."""
+        c = self.config
+        points = space.astype(np.float32)
+        approx = cv2.approxPolyDP(points, c.approx_epsilon * cv2.arcLength(points, True), True)
+        if len(approx) != 4 or not cv2.isContourConvex(approx):
+            return None
+        quad = approx.reshape(4, 2).astype(np.float64)
+        fill = cv2.contourArea(points) / max(cv2.contourArea(approx), 1e-12)
+        low, high = c.fill_range if self.camera is not None else c.image_fill_range
+        if not low <= fill <= high:
+            return None
+        top = np.argsort(quad[:, 1])
+        tl, tr = sorted(top[:2], key=lambda i: quad[i, 0])
+        bl, br = sorted(top[2:], key=lambda i: quad[i, 0])
+        quad = quad[[tl, tr, br, bl]]
+        if self.camera is None:
+            sides = np.linalg.norm(quad - np.roll(quad, -1, axis=0), axis=1)
+            if sides.min() < c.min_image_side_ratio * sides.max():
+                return None
+        distances = np.linalg.norm(space[:, None, :] - quad[None, :, :], axis=2)
+        return np.argmin(distances, axis=0)
+
+    def _edge_points(self, roi: np.ndarray, mask: np.ndarray, x0: int, y0: int,
+                     outline: np.ndarray, vertices: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """Return sub-pixel edge points (pixels) and their edge, 0-3: TL-TR, TR-BR, BR-BL, BL-TL.
+
+        An edge with fewer than two crossings falls back to its two outline vertices.
+        """
+        c = self.config
+        score = roi[:, :, 2].astype(np.float32) - roi[:, :, 0].astype(np.float32)
+        high = cv2.mean(score, cv2.erode(mask, _KERNEL, iterations=2))[0]
+        low = cv2.mean(score, cv2.bitwise_not(cv2.dilate(mask, _KERNEL, iterations=2)))[0]
+        steps = np.arange(-c.profile_half_px, c.profile_half_px + 0.25, 0.5, dtype=np.float32)
+        n = len(outline)
+        centre = outline[vertices].mean(axis=0)
+        index, edge = [], []
+        for j in range(4):
+            start, length = vertices[j], (vertices[(j + 1) % 4] - vertices[j]) % n
+            count = min(c.points_per_edge, max(2, length))
+            picks = np.round(np.linspace(0.2 * length, 0.8 * length, count)).astype(int)
+            index.append((start + picks) % n)
+            edge.append(np.full(count, j))
+        index, edge = np.concatenate(index), np.concatenate(edge)
+        reach = np.maximum(2, ((np.roll(vertices, -1) - vertices) % n) // 10)[edge]
+        tangent = outline[(index + reach) % n] - outline[(index - reach) % n]
+        normal = np.column_stack([tangent[:, 1], -tangent[:, 0]])
+        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-9)
+        inward = np.sum(normal * (outline[index] - centre), axis=1) < 0
+        normal[inward] *= -1
+        base = outline[index]
+        samples = (base - (x0, y0))[:, None, :] + steps[None, :, None] * normal[:, None, :]
+        profile = cv2.remap(score, samples[..., 0].astype(np.float32),
+                            samples[..., 1].astype(np.float32), cv2.INTER_LINEAR,
+                            borderMode=cv2.BORDER_REPLICATE)
+        offset, found = _crossings(profile, steps, (high + low) / 2)
+        points = base + offset[:, None] * normal
+        for j in range(4):
+            if np.count_nonzero(found & (edge == j)) < 2:
+                found[edge == j] = False
+                points = np.vstack([points, outline[[vertices[j], vertices[(j + 1) % 4]]]])
+                edge = np.append(edge, [j, j])
+                found = np.append(found, [True, True])
+        return points[found], edge[found]
+
+
+def _crossings(profile: np.ndarray, steps: np.ndarray, level: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Return, per inside-to-outside profile, the offset where it falls through level."""
+    above = profile >= level
+    falls = above[:, :-1] & ~above[:, 1:]
+    middle = len(steps) // 2
+    away = np.where(falls, np.abs(np.arange(len(steps) - 1) - middle), len(steps))
+    i = np.argmin(away, axis=1)
+    rows = np.arange(len(profile))
+    a, b = profile[rows, i], profile[rows, i + 1]
+    found = falls[rows, i]
+    with np.errstate(divide='ignore', invalid='ignore'):
+        t = steps[i] + np.where(found, (a - level) / (a - b), 0) * (steps[1] - steps[0])
+    return t, found
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of 3-vectors along the last axis (np.cross is slow on small arrays)."""
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
+def _intersect_edges(points: np.ndarray, edge: np.ndarray) -> np.ndarray | None:
+    """Fit a line to each edge's points and return the four corners where adjacent ones meet."""
+    count = np.bincount(edge, minlength=4)
+    mean = np.column_stack([np.bincount(edge, points[:, 0], 4),
+                            np.bincount(edge, points[:, 1], 4)]) / count[:, None]
+    d = points - mean[edge]
+    sxx = np.bincount(edge, d[:, 0] * d[:, 0], 4)
+    syy = np.bincount(edge, d[:, 1] * d[:, 1], 4)
+    sxy = np.bincount(edge, d[:, 0] * d[:, 1], 4)
+    angle = 0.5 * np.arctan2(2 * sxy, sxx - syy)  # direction of the total least squares line
+    normal = np.column_stack([-np.sin(angle), np.cos(angle)])
+    lines = np.column_stack([normal, -np.sum(normal * mean, axis=1)])
+    corners = cross(np.roll(lines, 1, axis=0), lines)  # edge j-1 ends where edge j starts
+    if np.any(np.abs(corners[:, 2]) < 1e-12):
+        return None
+    return corners[:, :2] / corners[:, 2:]
+
+
+def _homography_is_square(quad: np.ndarray, max_ratio: float, max_cos: float) -> bool:
+    """True if quad (TL, TR, BR, BL, undistorted) can be the pinhole image of a square."""
+    unit = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float64)
+    h = cv2.getPerspectiveTransform(unit.astype(np.float32), quad.astype(np.float32))
+    h1, h2 = h[:, 0], h[:, 1]
+    n1, n2 = np.linalg.norm(h1), np.linalg.norm(h2)
+    if n1 == 0 or n2 == 0:
+        return False
+    return max(n1, n2) / min(n1, n2) <= max_ratio and abs(h1 @ h2) / (n1 * n2) <= max_cos
