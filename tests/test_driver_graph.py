@@ -128,7 +128,7 @@ def test_garbage_and_cut_frames_are_survived(graph: Graph, robot: VirtualRoomba)
 
 def test_pty_closing_and_coming_back_is_recovered(graph: Graph, robot: VirtualRoomba) -> None:
     """Link loss is reported within 1 s; when the port returns the robot waits for new commands."""
-    start_driver(graph, robot, cmd_timeout_s=5.0)
+    start_driver(graph, robot, cmd_timeout_s=5)
     diagnostics = recorder(graph, 'diagnostics', DiagnosticArray)
     pub = graph.publisher('cmd_vel', Twist)
     drive_until(graph, pub, twist(0.1, 0.0), lambda: robot.wheels == (100, 100))

@@ -180,7 +180,10 @@ class RoombaDriver:
         try:
             self._serial = self._opener(self.config.port, self.config.baud)
         except (serial.SerialException, OSError, ValueError) as error:
-            self._retry_later(now, f'cannot open {self.config.port}: {error}')
+            reason = f'cannot open {self.config.port}: {error}'
+            if reason != self.reason:
+                self._events.append(Event(True, f'{reason}; retrying'))
+            self._retry_later(now, reason)
             return False
         self._parser = oi.StreamParser(STREAM_IDS)
         self._opened_at = now

@@ -96,9 +96,10 @@ class DriverNode(Node):
             'odom_frame_id': ('odom', 'frame of the odometry pose'),
             'base_frame_id': ('base_footprint', 'frame of the robot body'),
         }
+        # Floats are dynamically typed so that `cmd_timeout_s:=1` is accepted as well as 1.0.
         values = {
-            name: self.declare_parameter(
-                name, default, ParameterDescriptor(description=text)).value
+            name: self.declare_parameter(name, default, ParameterDescriptor(
+                description=text, dynamic_typing=isinstance(default, float))).value
             for name, (default, text) in described.items()}
         driver = DriverConfig(
             port=values['port'], baud=values['baud'], mode=values['mode'],

@@ -189,6 +189,7 @@ def test_backoff_doubles_up_to_the_limit(tmp_path: pathlib.Path) -> None:
     assert [round(b - a, 2) for a, b in zip(attempts, attempts[1:])] == [0.25, 0.5, 1.0, 2.0,
                                                                          2.0]
     assert 'cannot open' in driver.reason
+    assert [e.text for e in driver.pop_events()] == [f'{driver.reason}; retrying']
 
 
 def test_garbage_and_cut_frames_are_survived(robot: VirtualRoomba) -> None:
