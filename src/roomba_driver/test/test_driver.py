@@ -258,3 +258,21 @@ def test_shutdown_stops_and_leaves_passive(robot: VirtualRoomba) -> None:
     assert robot.commands()[-3:] == [bytes([145, 0, 0, 0, 0]), bytes([150, 0]), b'\x80']
     assert robot.mode == PASSIVE and robot.wheels == (0, 0)
     assert driver.link is LinkState.DOWN
+
+
+def test_wrong_baud_rate_never_brings_the_link_up(robot: VirtualRoomba) -> None:
+    """At 57600 to a 115200 robot the link never comes up and the wheels never move."""
+    driver = make_driver(robot, baud=57600)
+    run_for(driver, 0.8, command=(0.2, 0.0))
+    assert driver.link is not LinkState.UP and driver.frames == 0
+    assert robot.commands() == [] and robot.wheels == (0, 0)
+
+
+def test_a_port_in_use_is_refused(robot: VirtualRoomba) -> None:
+    """A second driver on the same port cannot open it while the first holds it."""
+    first = connected(robot)
+    second = make_driver(robot)
+    second.step()
+    assert second.link is LinkState.DOWN
+    assert 'exclusively lock' in second.reason
+    assert first.link is LinkState.UP
