@@ -238,11 +238,12 @@ def summarize(results: Sequence[RunResult], algorithms: Sequence[str]) -> dict[s
         success = np.array([r.success for r in runs])
         mean = success.mean(axis=0)
         median = np.median(success, axis=0)
-        with np.errstate(all='ignore'):
-            reward = np.array([r.reward_per_step for r in runs]).mean(axis=0)
-            to_goal = np.nanmean(np.array([r.steps_to_goal for r in runs]), axis=0) \
-                if np.isfinite([r.steps_to_goal for r in runs]).any() \
-                else np.full(len(trials), math.nan)
+        reward = np.array([r.reward_per_step for r in runs]).mean(axis=0)
+        to_goal = np.array([r.steps_to_goal for r in runs])
+        # Actions to the goal average over the seeds that docked at all at that point.
+        found = np.isfinite(to_goal)
+        to_goal = np.where(found.any(axis=0), np.where(found, to_goal, 0.0).sum(axis=0)
+                           / np.maximum(found.sum(axis=0), 1), math.nan)
         out[name] = {
             'trials_to_80': trials_to(trials, mean, 0.8),
             'trials_to_90': trials_to(trials, mean, 0.9),

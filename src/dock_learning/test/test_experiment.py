@@ -1,0 +1,123 @@
+"""The experiment runner on an environment that is not dock_sim, through --env."""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from dock_learning.experiment import main, RunResult, summarize, trials_to
+
+HERE = pathlib.Path(__file__).resolve().parent
+ROOT = HERE.parents[2]
+
+
+@pytest.fixture
+def toy_on_path(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Make `toy_env` importable, as the workers (forked) will see it too."""
+    monkeypatch.syspath_prepend(str(HERE))
+
+
+def check_summary(path: pathlib.Path, algorithms: list[str], points: int) -> dict:
+    """summary.json has the contract's shape; returns it."""
+    summary = json.loads(path.read_text())
+    assert sorted(summary['algorithms']) == sorted(algorithms)
+    for entry in summary['algorithms'].values():
+        for key in ('trials_to_80', 'trials_to_90'):
+            assert entry[key] is None or isinstance(entry[key], int)
+        curve = entry['curve']
+        assert len(curve['trials']) == len(curve['success_mean']) == points
+        assert len(curve['success_ci95']) == points
+        assert all(0.0 <= m <= 1.0 for m in curve['success_mean'])
+        assert all(c >= 0.0 for c in curve['success_ci95'])
+    return summary
+
+
+def test_experiment_on_a_toy_env_writes_the_contract_summary(toy_on_path, tmp_path) -> None:
+    """Two learners, three seeds, two worker processes: summary, CSVs and plot appear."""
+    out = tmp_path / 'out'
+    code = main(['--env', 'toy_env:make_env', '--algorithms', 'q_learning,lspi',
+                 '--seeds', '3', '--trials', '20', '--eval-every', '5', '--eval-trials', '10',
+                 '--out', str(out), '--jobs', '2'])
+    assert code == 0
+    summary = check_summary(out / 'summary.json', ['q_learning', 'lspi'], 5)
+    assert summary['algorithms']['lspi']['curve']['trials'] == [0, 5, 10, 15, 20]
+    assert summary['algorithms']['lspi']['seeds'] == 3
+    rows = (out / 'runs.csv').read_text().splitlines()
+    assert len(rows) == 1 + 2 * 3 * 5
+    assert (out / 'curves.csv').read_text().startswith('algorithm,trials,success_mean')
+    assert (out / 'fig5.png').read_bytes()[:4] == b'\x89PNG'
+
+
+def test_lspi_learns_the_toy_task(toy_on_path, tmp_path) -> None:
+    """On the toy task LSPI's greedy policy docks most trials within 20 learning trials."""
+    out = tmp_path / 'out'
+    assert main(['--env', 'toy_env:make_env', '--algorithms', 'lspi', '--seeds', '2',
+                 '--trials', '20', '--eval-every', '10', '--eval-trials', '20', '--out', str(out),
+                 '--jobs', '1', '--no-plot']) == 0
+    curve = json.loads((out / 'summary.json').read_text())['algorithms']['lspi']['curve']
+    assert curve['success_mean'][-1] >= 0.8
+
+
+def test_bounds_come_from_the_command_line_when_the_env_has_none(toy_on_path,
+                                                                 tmp_path) -> None:
+    """Without observation_low/high the run needs --state-low/--state-high, then works."""
+    args = ['--env', 'toy_env:make_env', '--env-arg', 'bounds=False', '--algorithms',
+            'dyna_q', '--seeds', '1', '--trials', '5', '--eval-trials', '3', '--jobs', '1',
+            '--no-plot', '--out', str(tmp_path)]
+    assert main(args) == 2
+    assert main(args + ['--state-low=-0.5,0', '--state-high', '0.5,1']) == 0
+    check_summary(tmp_path / 'summary.json', ['dyna_q'], 2)
+
+
+@pytest.mark.parametrize('args, message', [
+    (['--algorithms', 'sarsa'], "unknown algorithm.*'sarsa'"),
+    (['--env', 'no_such_module:make_env'], 'cannot load environment factory'),
+    (['--env', 'toy_env'], 'MODULE:FACTORY'),
+    (['--param', 'lspi.planning_steps=3', '--algorithms', 'lspi'], 'has no hyperparameter'),
+])
+def test_bad_arguments_exit_2_with_a_message(toy_on_path, tmp_path, capsys, args,
+                                             message) -> None:
+    """Bad names fail before any work, with exit code 2 and a readable reason."""
+    base = ['--env', 'toy_env:make_env', '--seeds', '1', '--trials', '1', '--out',
+            str(tmp_path)]
+    assert main(base + args) == 2
+    assert re.search(message, capsys.readouterr().err)
+
+
+def test_trials_to_is_the_first_point_reaching_the_level() -> None:
+    """trials_to_X: the first evaluation point whose mean reaches X, None if never."""
+    assert trials_to([0, 5, 10], [0.1, 0.8, 0.95], 0.8) == 5
+    assert trials_to([0, 5, 10], [0.1, 0.5, 0.7], 0.8) is None
+
+
+def test_summary_mean_and_interval() -> None:
+    """The mean over seeds and the Student-t 95% half-width of two runs."""
+    runs = [RunResult('q_learning', s, [0, 5], [0.0, v], [0.0, 0.0], [np.nan, 3.0], 1.0)
+            for s, v in enumerate([0.6, 1.0])]
+    curve = summarize(runs, ['q_learning'])['algorithms']['q_learning']['curve']
+    assert curve['success_mean'] == [0.0, pytest.approx(0.8)]
+    assert curve['success_ci95'][1] == pytest.approx(12.7062 * 0.2, rel=1e-4)
+    assert curve['actions_to_goal_mean'] == [None, 3.0]
+
+
+def test_installed_executable_runs(tmp_path) -> None:
+    """install/dock_learning/lib/dock_learning/experiment runs the toy env end to end."""
+    exe = ROOT / 'install' / 'dock_learning' / 'lib' / 'dock_learning' / 'experiment'
+    if not exe.exists():
+        pytest.skip('dock_learning is not built')
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(HERE), os.environ.get('PYTHONPATH', '')]))
+    result = subprocess.run(
+        [sys.executable, str(exe), '--env', 'toy_env:make_env', '--algorithms', 'q_learning',
+         '--seeds', '1', '--trials', '5', '--eval-trials', '5', '--out', str(tmp_path),
+         '--no-plot'], capture_output=True, text=True, env=env, timeout=120)
+    assert result.returncode == 0, result.stderr
+    check_summary(tmp_path / 'summary.json', ['q_learning'], 2)
+    assert 'q_learning' in result.stdout

@@ -1,0 +1,65 @@
+"""The bases: the paper's grid and Eq. 3, and the better bases' shapes and values."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dock_learning.errors import ConfigError
+from dock_learning.features import Grid, make_basis
+
+LOW = np.array([-math.radians(80), 0.0])
+HIGH = np.array([math.radians(80), 3.0])
+
+
+def test_paper_grid_samples_alpha_every_10_deg_and_distance_every_02_m() -> None:
+    """Table IV's grid: 17 x 16 points; the alpha = 0 cell is the goal's +-5 deg."""
+    grid = Grid(LOW, HIGH, (17, 16))
+    np.testing.assert_allclose(grid.step, [math.radians(10), 0.2])
+    assert grid.n_cells == 272
+    at = lambda deg, d: int(grid.index(np.array([math.radians(deg), d]))[0])  # noqa: E731
+    assert at(4.9, 1.0) == at(-4.9, 1.0) == 8 * 16 + 5
+    assert at(5.1, 1.0) == 9 * 16 + 5
+    assert at(-200, 9.0) == 15  # clipped into the box
+    np.testing.assert_allclose(grid.centres()[at(10, 0.4)], [math.radians(10), 0.4])
+
+
+def test_paper_polynomial_is_eq3() -> None:
+    """phi_0 = 1 and phi_i = phi_(i-1) * 10 s / S, s the grid index, S the grid size."""
+    basis = make_basis('paper', LOW, HIGH)
+    s = np.array([[math.radians(10), 0.4]])
+    index = 9 * 16 + 2
+    x = 10 * index / 272
+    np.testing.assert_allclose(basis(s), [[1, x, x ** 2, x ** 3, x ** 4]])
+
+
+@pytest.mark.parametrize('name, options, k', [
+    ('poly', {}, 15), ('poly', {'degree': 2}, 6), ('rbf', {}, 64), ('tiles', {}, 8 * 63),
+    ('tabular', {}, 272), ('paper', {'order': 2}, 3),
+])
+def test_bases_have_the_documented_size(name: str, options: dict, k: int) -> None:
+    """Feature counts per action: monomials, centres + 1, tilings x tiles, grid cells."""
+    basis = make_basis(name, LOW, HIGH, **options)
+    psi = basis(np.array([[0.1, 1.0], [-0.3, 2.9]]))
+    assert basis.n_features == k and psi.shape == (2, k) and np.isfinite(psi).all()
+
+
+def test_tile_coding_activates_one_tile_per_tiling_even_at_the_edges() -> None:
+    """Every tiling has exactly one active tile, also on the box's upper corner."""
+    basis = make_basis('tiles', LOW, HIGH)
+    psi = basis(np.array([HIGH, LOW, [0.0, 1.5]]))
+    assert (psi.sum(axis=1) == 8).all()
+
+
+def test_rbf_peaks_at_its_centres() -> None:
+    """The first Gaussian is 1 at the box's low corner; the constant is always 1."""
+    psi = make_basis('rbf', LOW, HIGH)(LOW[None])
+    assert psi[0, 0] == 1.0 and psi[0, 1] == pytest.approx(1.0)
+
+
+def test_bad_bounds_are_refused() -> None:
+    """A box with high <= low is a configuration error."""
+    with pytest.raises(ConfigError, match='high > low'):
+        make_basis('rbf', HIGH, LOW)
