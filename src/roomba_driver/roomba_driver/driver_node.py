@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -127,13 +128,10 @@ class DriverNode(Node):
             self.diagnostics_pub.publish(self._diagnostics_msg(self.get_clock().now().to_msg()))
         if not states:
             return
-        stamp = self.get_clock().now()
-        step = None
-        for state in states:
-            step = self.odometry.update(state.left_encoder, state.right_encoder,
-                                        stamp.nanoseconds * 1e-9)
-        self.odom_pub.publish(self._odometry_msg(step, stamp.to_msg()))
         last = states[-1]
+        # Encoder counts are absolute, so the newest frame of the poll is all odometry needs.
+        step = self.odometry.update(last.left_encoder, last.right_encoder, time.monotonic())
+        self.odom_pub.publish(self._odometry_msg(step, self.get_clock().now().to_msg()))
         flags = (last.bumped, last.cliff, last.wheel_dropped, last.on_home_base)
         if flags != self._flags:
             self._publish_flags(flags)

@@ -6,6 +6,7 @@ also the Open Interface's convention.
 
 from __future__ import annotations
 
+import collections
 import math
 from typing import NamedTuple
 
@@ -66,28 +67,40 @@ def encoder_delta(previous: int, current: int) -> int:
 
 
 class Odometry:
-    """Integrate the pose from successive left and right encoder readings."""
+    """Integrate the pose from successive left and right encoder readings.
 
-    def __init__(self) -> None:
+    Velocities are averaged over the last `velocity_window_s`, so the jitter between when a
+    reading was taken and when it is read (up to a poll period) hardly shows in them.
+    """
+
+    def __init__(self, velocity_window_s: float = 0.2) -> None:
         self.pose = Pose2D(0.0, 0.0, 0.0)
-        self._last: tuple[int, int, float] | None = None
+        self.velocity_window_s = velocity_window_s
+        self._last: tuple[int, int] | None = None
+        self._travel = (0.0, 0.0)
+        self._history: collections.deque[tuple[float, float, float]] = collections.deque()
 
     def update(self, left_counts: int, right_counts: int, time_s: float) -> OdometryStep:
         """Advance the pose by one encoder reading taken at time_s."""
-        if self._last is None:
-            self._last = (left_counts, right_counts, time_s)
-            return OdometryStep(self.pose, 0.0, 0.0)
-        last_left, last_right, last_time = self._last
-        self._last = (left_counts, right_counts, time_s)
-        d_left = encoder_delta(last_left, left_counts) * METRES_PER_COUNT
-        d_right = encoder_delta(last_right, right_counts) * METRES_PER_COUNT
-        d_centre = (d_left + d_right) / 2.0
-        d_theta = (d_right - d_left) / WHEELBASE_M
-        x, y, theta = self.pose
-        mid = theta + d_theta / 2.0
-        theta = math.atan2(math.sin(theta + d_theta), math.cos(theta + d_theta))
-        self.pose = Pose2D(x + d_centre * math.cos(mid), y + d_centre * math.sin(mid), theta)
-        dt = time_s - last_time
+        if self._last is not None:
+            d_left = encoder_delta(self._last[0], left_counts) * METRES_PER_COUNT
+            d_right = encoder_delta(self._last[1], right_counts) * METRES_PER_COUNT
+            d_centre = (d_left + d_right) / 2.0
+            d_theta = (d_right - d_left) / WHEELBASE_M
+            x, y, theta = self.pose
+            mid = theta + d_theta / 2.0
+            heading = math.atan2(math.sin(theta + d_theta), math.cos(theta + d_theta))
+            self.pose = Pose2D(x + d_centre * math.cos(mid), y + d_centre * math.sin(mid),
+                               heading)
+            self._travel = (self._travel[0] + d_centre, self._travel[1] + d_theta)
+        self._last = (left_counts, right_counts)
+        history = self._history
+        history.append((time_s, *self._travel))
+        while len(history) > 2 and time_s - history[1][0] >= self.velocity_window_s:
+            history.popleft()
+        then, distance, turn = history[0]
+        dt = time_s - then
         if dt <= 0.0:
             return OdometryStep(self.pose, 0.0, 0.0)
-        return OdometryStep(self.pose, d_centre / dt, d_theta / dt)
+        return OdometryStep(self.pose, (self._travel[0] - distance) / dt,
+                            (self._travel[1] - turn) / dt)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from roomba_driver.kinematics import (COUNTS_PER_REV, encoder_delta, Odometry,
@@ -83,3 +84,17 @@ def test_odometry_quarter_circle() -> None:
     assert step.pose.theta_rad == pytest.approx(math.pi / 2, abs=2e-3)
     assert step.pose.x_m == pytest.approx(radius, abs=2e-3)
     assert step.pose.y_m == pytest.approx(radius, abs=2e-3)
+
+
+def test_velocity_is_smoothed_over_jittery_polls() -> None:
+    """Frames every 15 ms, read by polls jittering +-5 ms, give the true speed within 10%."""
+    rng = np.random.default_rng(0)
+    odom = Odometry()
+    counts_per_s = 0.2 / WHEEL_CIRCUMFERENCE_M * COUNTS_PER_REV
+    speeds = []
+    for j in range(1, 300):
+        poll = 0.015 * j + rng.uniform(-0.005, 0.005)
+        newest = math.floor(poll / 0.015) * 0.015
+        counts = round(counts_per_s * newest)
+        speeds.append(odom.update(counts, counts, poll).linear_m_s)
+    assert all(v == pytest.approx(0.2, rel=0.1) for v in speeds[20:])
