@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import math
 import pathlib
+import signal
+import subprocess
+import sys
 import time
 from typing import Iterator
 
@@ -248,3 +251,21 @@ def test_baud_command_switches_the_rate(robot: VirtualRoomba, port: serial.Seria
     port.baudrate = 57600
     port.write(bytes([142, 35]))
     assert read_for(port, 0.1) == bytes([PASSIVE])
+
+
+def test_command_line_runs_until_ctrl_c(tmp_path: pathlib.Path) -> None:
+    """`python -m dock_sim.virtual_roomba --link PATH` serves PATH, and Ctrl-C removes it."""
+    link = tmp_path / 'rfcomm0'
+    process = subprocess.Popen([sys.executable, '-m', 'dock_sim.virtual_roomba', '--link',
+                                str(link)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert process.stdout.readline().strip() == f'virtual Roomba on {link}'
+        with serial.Serial(str(link), 115200, timeout=0) as port:
+            port.write(START + bytes([142, 35]))
+            assert read_for(port, 0.2) == bytes([PASSIVE])
+        process.send_signal(signal.SIGINT)
+        assert process.wait(timeout=5.0) == 0
+        assert not link.exists()
+    finally:
+        process.kill()
+        process.wait()
