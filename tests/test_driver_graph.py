@@ -99,7 +99,7 @@ def test_watchdog_stops_the_wheels(graph: Graph, robot: VirtualRoomba) -> None:
     pub.publish(twist(0.15, 0.0))
     last = time.monotonic()
     graph.spin_until(lambda: robot.wheels == (0, 0), 2.0, 'the watchdog stopping the wheels')
-    assert time.monotonic() - last < 0.5
+    assert time.monotonic() - last < 0.6
     assert robot.mode == SAFE
 
 

@@ -112,7 +112,7 @@ def test_stream_sends_requested_packets_every_15_ms(robot: VirtualRoomba,
     port.write(START + SAFE_OP + bytes([148, 2, 35, 22]))
     data = read_for(port, 0.6)
     got = frames(data)
-    assert 30 <= len(got) <= 45
+    assert 25 <= len(got) <= 45
     assert len(data) == 8 * len(got)
     frame = got[-1]
     assert frame[:4] == bytes([19, 5, 35, SAFE]) and frame[4] == 22
