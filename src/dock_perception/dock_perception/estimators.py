@@ -88,9 +88,10 @@ class GeometricEstimator:
         if abs(centre[2]) < 1e-12:
             return None
         ray = centre / np.linalg.norm(centre) * np.sign(centre[2])
-        position = ray * np.linalg.norm(tvec)
+        view = detection.view_rotation
+        position = view @ ray * np.linalg.norm(tvec)
         alpha, distance = robot_state(position, self.camera_forward_m)
-        return Estimate(alpha, distance, False, position, cv2.Rodrigues(rvec)[0])
+        return Estimate(alpha, distance, False, position, view @ cv2.Rodrigues(rvec)[0])
 
     def _estimate_partial(self, detection: Detection) -> Estimate | None:
         """Range from the tallest visible column of the square, bearing from its inner end.

@@ -13,7 +13,9 @@ The pipeline (Section V.B of the paper detects "an orange square"; these are the
    quadrilateral, and the homography of a unit square onto it has orthogonal columns of equal
    length, as the image of a square under a pinhole must. Without a camera model the looser
    image-space checks apply. Discs fail the vertex count and fill, bars fail the squareness.
-3. A square touching the image border is reported as partial, without corners.
+3. A square touching the image border is reported as partial, without corners, if what is
+   seen of it is a convex quadrilateral (undistorted) between a quarter and 1.2 times as wide
+   as it is tall: a piece of a square, not of a bar or a disc.
 4. Corners to sub-pixel: along each edge the linear score R - B (linear, so blur moves its
    half-way crossing nowhere) is sampled across the edge; the half-way crossings are the edge
    points. A line is fitted through them per edge, in undistorted coordinates when the camera
@@ -23,6 +25,7 @@ The pipeline (Section V.B of the paper detects "an orange square"; these are the
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import NamedTuple
 
 import cv2
@@ -42,7 +45,7 @@ class DetectorConfig:
 
     hue_range: tuple[int, int] = (4, 26)
     """OpenCV hue (0-180) accepted as orange; BGR (0, 120, 255) has hue 14."""
-    min_saturation: int = 120
+    min_saturation: int = 160
     """Minimum HSV saturation of an orange pixel."""
     min_value: int = 50
     """Minimum HSV value of an orange pixel (dim light)."""
@@ -55,17 +58,21 @@ class DetectorConfig:
     min_colour_fill: float = 0.9
     """Fraction of the pixels inside the outline that must be orange."""
     min_solidity: float = 0.9
-    """Outline area over its convex hull's area."""
+    """Outline area over its convex hull's area (undistorted when the camera is known)."""
     approx_epsilon: float = 0.04
     """Polygon approximation tolerance, as a fraction of the outline's perimeter."""
     fill_range: tuple[float, float] = (0.9, 1.12)
     """Undistorted outline area over its quadrilateral's area, camera known."""
     image_fill_range: tuple[float, float] = (0.85, 1.4)
     """The same in image space, camera unknown (a fisheye bulges a near square's edges)."""
-    max_side_ratio: float = 1.4
+    max_side_ratio: float = 3.0
     """Largest ratio of the homography's column lengths (1 for a square), camera known."""
-    max_skew_cos: float = 0.3
+    max_skew_cos: float = 0.35
     """Largest cosine between the homography's columns (0 for a square), camera known."""
+    max_vertical_tilt: float = 0.2
+    """Largest |dx/dy| of the left and right edges, undistorted (0: the camera is level)."""
+    max_width_over_height: float = 1.3
+    """Largest width over height of the undistorted square (1 seen face on)."""
     min_image_side_ratio: float = 0.25
     """Shortest over longest side of the image quadrilateral, camera unknown."""
     border_px: int = 2
@@ -92,7 +99,13 @@ class Detection(NamedTuple):
     corners_px: np.ndarray | None
     """(4, 2) corners in pixels: top-left, top-right, bottom-right, bottom-left."""
     corners_normalized: np.ndarray | None
-    """The same corners undistorted, (x/z, y/z); None without a camera model."""
+    """The same corners undistorted, (x/z, y/z) in the view frame; None without a camera."""
+    view_rotation: np.ndarray | None
+    """Rotation (3x3) from the view frame to the optical frame; None without a camera.
+
+    The view frame is the optical frame turned about its vertical axis to look at the square,
+    so a square 90 degrees off the camera's axis still has finite undistorted coordinates.
+    """
     outline_px: np.ndarray
     """(N, 2) outline of the orange region in pixels."""
     bbox: tuple[int, int, int, int]
@@ -171,22 +184,27 @@ class SquareDetector:
         inside = cv2.countNonZero(filled)
         if cv2.countNonZero(cv2.bitwise_and(filled, mask)) < c.min_colour_fill * inside:
             return None
-        if area < c.min_solidity * cv2.contourArea(cv2.convexHull(contour)):
-            return None
         local = contour.reshape(-1, 2).astype(np.float64) + (x0, y0)
         outline = (local + 0.5) * scale - 0.5
         bx, by, bw, bh = cv2.boundingRect(contour)
         bbox = ((bx + x0) * scale, (by + y0) * scale, bw * scale, bh * scale)
         b = c.border_px / scale
-        if (bx + x0 <= b or by + y0 <= b or bx + x0 + bw >= source.shape[1] - b
-                or by + y0 + bh >= source.shape[0] - b):
-            return Detection(True, None, None, outline, bbox)
-        space = outline
+        partial = (bx + x0 <= b or by + y0 <= b or bx + x0 + bw >= source.shape[1] - b
+                   or by + y0 + bh >= source.shape[0] - b)
+        rotation, space = None, outline
         if self.camera is not None:
             rays = self.camera.rays(outline)
-            if np.min(rays[:, 2]) < 0.1:
-                return Detection(True, None, None, outline, bbox)
-            space = rays[:, :2] / rays[:, 2:]
+            mean = rays.mean(axis=0)
+            rotation = _yaw(math.atan2(mean[0], mean[2]))
+            view = rays @ rotation
+            if np.min(view[:, 2]) < 0.2:
+                return None
+            space = view[:, :2] / view[:, 2:]
+        points = space.astype(np.float32)
+        if cv2.contourArea(points) < c.min_solidity * cv2.contourArea(cv2.convexHull(points)):
+            return None
+        if partial:
+            return self._partial(space, outline, bbox, rotation)
         vertices = self._quadrilateral(space)
         if vertices is None:
             return None
@@ -197,19 +215,38 @@ class SquareDetector:
         points = (points + 0.5) * scale - 0.5
         if self.camera is None:
             corners = _intersect_edges(points, edge)
-            return None if corners is None else Detection(False, corners, None, outline, bbox)
-        corners = _intersect_edges(self.camera.normalized(points), edge)
-        if corners is None or not _homography_is_square(corners, c.max_side_ratio,
-                                                          c.max_skew_cos):
+            return None if corners is None else Detection(False, corners, None, None, outline,
+                                                          bbox)
+        view = self.camera.rays(points) @ rotation
+        corners = _intersect_edges(view[:, :2] / view[:, 2:], edge)
+        if corners is None or not _looks_square(corners, c):
             return None
-        corners_px = self.camera.project(np.column_stack([corners, np.ones(4)]))
-        return Detection(False, corners_px, corners, outline, bbox)
+        corners_px = self.camera.project(np.column_stack([corners, np.ones(4)]) @ rotation.T)
+        return Detection(False, corners_px, corners, rotation, outline, bbox)
+
+    def _partial(self, space: np.ndarray, outline: np.ndarray, bbox: tuple[int, int, int, int],
+                 rotation: np.ndarray | None) -> Detection | None:
+        """Return a partial detection if the visible piece can be part of a square."""
+        c = self.config
+        points = space.astype(np.float32)
+        approx = cv2.approxPolyDP(points, c.approx_epsilon * cv2.arcLength(points, True), True)
+        if len(approx) not in (4, 5) or not cv2.isContourConvex(approx):
+            return None
+        fill = cv2.contourArea(points) / max(cv2.contourArea(approx), 1e-12)
+        low, high = c.fill_range if self.camera is not None else c.image_fill_range
+        width, height = np.ptp(approx.reshape(-1, 2), axis=0)
+        if not low <= fill <= high or not 0.25 * height <= width <= 1.2 * height:
+            return None
+        return Detection(True, None, None, rotation, outline, bbox)
 
     def _quadrilateral(self, space: np.ndarray) -> np.ndarray | None:
         """Return outline indices of the four corners (TL, TR, BR, BL), or None if no square."""
         c = self.config
         points = space.astype(np.float32)
-        approx = cv2.approxPolyDP(points, c.approx_epsilon * cv2.arcLength(points, True), True)
+        perimeter = cv2.arcLength(points, True)
+        approx = cv2.approxPolyDP(points, c.approx_epsilon * perimeter, True)
+        if len(approx) == 5:  # a near square's perspective and blur can leave one more
+            approx = cv2.approxPolyDP(points, 1.5 * c.approx_epsilon * perimeter, True)
         if len(approx) != 4 or not cv2.isContourConvex(approx):
             return None
         quad = approx.reshape(4, 2).astype(np.float64)
@@ -288,6 +325,12 @@ def _crossings(profile: np.ndarray, steps: np.ndarray, level: float
     return t, found
 
 
+def _yaw(angle: float) -> np.ndarray:
+    """Rotation about the optical frame's vertical (y) axis taking z to azimuth angle."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross products of 3-vectors along the last axis (np.cross is slow on small arrays)."""
     return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
@@ -313,12 +356,25 @@ def _intersect_edges(points: np.ndarray, edge: np.ndarray) -> np.ndarray | None:
     return corners[:, :2] / corners[:, 2:]
 
 
-def _homography_is_square(quad: np.ndarray, max_ratio: float, max_cos: float) -> bool:
-    """True if quad (TL, TR, BR, BL, undistorted) can be the pinhole image of a square."""
-    unit = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float64)
-    h = cv2.getPerspectiveTransform(unit.astype(np.float32), quad.astype(np.float32))
+def _looks_square(quad: np.ndarray, config: DetectorConfig) -> bool:
+    """True if quad (TL, TR, BR, BL, undistorted view frame) can be the image of the square.
+
+    A square's pinhole image is the image of a unit square under a homography whose first two
+    columns are orthogonal and of equal length. The camera is level and the square hangs on a
+    vertical wall, so its left and right edges are vertical in the view frame, and it never
+    looks wider than tall by much (it can look narrower, seen obliquely).
+    """
+    unit = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float32)
+    h = cv2.getPerspectiveTransform(unit, quad.astype(np.float32))
     h1, h2 = h[:, 0], h[:, 1]
     n1, n2 = np.linalg.norm(h1), np.linalg.norm(h2)
-    if n1 == 0 or n2 == 0:
+    if n1 == 0 or n2 == 0 or max(n1, n2) / min(n1, n2) > config.max_side_ratio:
         return False
-    return max(n1, n2) / min(n1, n2) <= max_ratio and abs(h1 @ h2) / (n1 * n2) <= max_cos
+    if abs(h1 @ h2) / (n1 * n2) > config.max_skew_cos:
+        return False
+    sides = np.roll(quad, -1, axis=0) - quad  # top, right, bottom, left
+    if np.any(np.abs(sides[[1, 3], 0]) > config.max_vertical_tilt * np.abs(sides[[1, 3], 1])):
+        return False
+    width = np.abs(sides[[0, 2], 0]).mean()
+    height = np.abs(sides[[1, 3], 1]).mean()
+    return width <= config.max_width_over_height * height
