@@ -129,7 +129,8 @@ class DriverNode(Node):
         if not states:
             return
         last = states[-1]
-        # Encoder counts are absolute, so the newest frame of the poll is all odometry needs.
+        # Encoder counts are absolute, so the newest frame of the poll is all odometry needs;
+        # its velocities take steady time, as the robot's frames come in wall-clock time.
         step = self.odometry.update(last.left_encoder, last.right_encoder, time.monotonic())
         self.odom_pub.publish(self._odometry_msg(step, self.get_clock().now().to_msg()))
         flags = (last.bumped, last.cliff, last.wheel_dropped, last.on_home_base)
