@@ -69,7 +69,8 @@ class Process:
 
     def log(self) -> str:
         """Everything the process printed so far."""
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         return self.log_path.read_text(errors='replace')
 
     def signal(self, sig: int) -> None:
@@ -173,6 +174,12 @@ class Graph:
             return all(self.node.count_publishers(t) > 0 for t in wanted)
 
         self.spin_until(published, timeout_s, f'publishers on {wanted}')
+
+    def subscribe(self, topic: str, msg_type: Any, qos: QoSProfile | int = 10) -> list[Any]:
+        """Subscribe now; return the list that received messages are appended to."""
+        received: list[Any] = []
+        self.node.create_subscription(msg_type, topic, received.append, qos)
+        return received
 
     def collect(self, topic: str, msg_type: Any, count: int, timeout_s: float = 15.0,
                 qos: QoSProfile | int = 10) -> list[Any]:

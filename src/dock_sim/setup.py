@@ -23,6 +23,8 @@ setup(
     entry_points={
         'console_scripts': [
             'sim_node = dock_sim.sim_node:main',
+            'bag_record = dock_sim.bag_record_node:main',
+            'bag_replay = dock_sim.bag_replay_node:main',
         ],
     },
 )

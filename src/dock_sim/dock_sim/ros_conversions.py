@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
 import numpy as np
@@ -10,7 +11,7 @@ from dock_interfaces.msg import DockObservation
 from geometry_msgs.msg import Twist
 from sensor_msgs.msg import CameraInfo, Image
 
-__all__ = ['camera_info_msg', 'image_msg', 'observation_msg', 'twist_command']
+__all__ = ['camera_info_msg', 'image_msg', 'message_class', 'observation_msg', 'twist_command']
 
 
 def image_msg(image: np.ndarray, stamp: Time, frame_id: str) -> Image:
@@ -56,3 +57,9 @@ def observation_msg(alpha: float, distance: float, visible: bool, stamp: Time,
 def twist_command(twist: Twist) -> tuple[float, float]:
     """The (forward speed m/s, turn rate rad/s) a Twist asks of a ground robot."""
     return float(twist.linear.x), float(twist.angular.z)
+
+
+def message_class(msgtype: str) -> type:
+    """The Python class of a ROS type name such as 'sensor_msgs/msg/Image'."""
+    package, kind, name = msgtype.split('/')
+    return getattr(importlib.import_module(f'{package}.{kind}'), name)
