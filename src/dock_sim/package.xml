@@ -16,7 +16,10 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
 
+  <exec_depend>python3-rosbags</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-serial</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -25,6 +25,7 @@ setup(
             'sim_node = dock_sim.sim_node:main',
             'bag_record = dock_sim.bag_record_node:main',
             'bag_replay = dock_sim.bag_replay_node:main',
+            'virtual_roomba = dock_sim.virtual_roomba:main',
         ],
     },
 )

@@ -6,6 +6,11 @@ simulated time: it advances it by `physics_period_s` per tick, `real_time_factor
 than the wall clock, and every other node of the graph follows it with use_sim_time:=true.
 When a trial ends (a TrialEvent other than OUTCOME_STARTED), the robot is put at a new random
 start.
+
+With robot:=serial the robot is a virtual Roomba behind a pseudo-terminal at `serial_link`,
+driven by driver_node over the Open Interface, real serial bytes included; sim_node then takes
+no cmd_vel and renders the virtual Roomba's pose. That robot runs on the wall clock, so the
+real-time factor is 1 in this mode.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ from dock_sim.camera import CameraModel
 from dock_sim.render import Renderer, Scene
 from dock_sim.robot import CommandGate, SimRobot
 from dock_sim.ros_conversions import camera_info_msg, image_msg, observation_msg, twist_command
+from dock_sim.virtual_roomba import VirtualRoomba
 from dock_sim.world import WorldConfig
 
 
@@ -47,6 +53,8 @@ class SimParams:
     noise_std: float
     blur_sigma: float
     frame_id: str
+    robot: str
+    serial_link: str
 
 
 _DESCRIPTIONS = {
@@ -61,6 +69,9 @@ _DESCRIPTIONS = {
     'noise_std': (4.0, 'Image sensor noise, standard deviation in intensity levels.'),
     'blur_sigma': (0.0, 'Gaussian blur of the optics in pixels (0 is sharp).'),
     'frame_id': ('camera_optical_frame', 'frame_id of the images and camera info.'),
+    'robot': ('kinematic', 'kinematic: follow cmd_vel; serial: a virtual Roomba on a pty that '
+                           'driver_node drives.'),
+    'serial_link': ('/tmp/virtual_roomba', 'robot:=serial: path of the virtual Roomba port.'),
 }
 
 
@@ -76,6 +87,12 @@ class SimNode(Node):
             raise ValueError('real_time_factor, physics_period_s and camera_rate_hz must be '
                              f'positive, got {p.real_time_factor}, {p.physics_period_s}, '
                              f'{p.camera_rate_hz}')
+        if p.robot not in ('kinematic', 'serial'):
+            raise ValueError(f"robot must be 'kinematic' or 'serial', got {p.robot!r}")
+        if p.robot == 'serial' and p.real_time_factor != 1.0:
+            self.get_logger().warning('robot:=serial runs on the wall clock: real_time_factor '
+                                      f'{p.real_time_factor} ignored, using 1.0')
+            p = dataclasses.replace(p, real_time_factor=1.0)
         self.params = p
         rng = np.random.default_rng(p.seed)
         self.camera = CameraModel(frame_id=p.frame_id)
@@ -85,6 +102,10 @@ class SimNode(Node):
                                                     blur_sigma=p.blur_sigma), rng)
         self.robot = SimRobot(WorldConfig(), rng)
         self.gate = CommandGate(timeout_s=p.cmd_timeout_s)
+        self.roomba = None
+        if p.robot == 'serial':
+            self.roomba = VirtualRoomba(link_path=p.serial_link)
+            self.roomba.set_pose(*self.robot.pose)
         self._camera_info = self.camera.camera_info()
         self._sim_ns = 0
         self._period_ns = round(p.physics_period_s * 1e9)
@@ -97,7 +118,10 @@ class SimNode(Node):
         self._info_pub = self.create_publisher(CameraInfo, 'camera/camera_info', qos)
         self._truth_pub = self.create_publisher(DockObservation, 'sim/ground_truth', 10)
         self._clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
-        if p.stamped:
+        if self.roomba is not None:
+            self.get_logger().info(f'virtual Roomba on {self.roomba.port}: run driver_node '
+                                   f'with port:={self.roomba.port}')
+        elif p.stamped:
             self.create_subscription(TwistStamped, 'cmd_vel',
                                      lambda m: self._on_cmd_vel(m.twist), 10)
         else:
@@ -126,7 +150,9 @@ class SimNode(Node):
         if event.outcome == TrialEvent.OUTCOME_STARTED:
             return
         self.gate = CommandGate(timeout_s=self.params.cmd_timeout_s)
-        self.robot.reset()
+        pose = self.robot.reset()
+        if self.roomba is not None:
+            self.roomba.set_pose(*pose)
         alpha, distance = self.robot.state()
         self.get_logger().info(
             f'trial {event.trial} ended (outcome {event.outcome}); new start at alpha '
@@ -134,8 +160,11 @@ class SimNode(Node):
 
     def _on_tick(self) -> None:
         self._sim_ns += self._period_ns
-        speed, turn_rate = self.gate.command(self._now_s())
-        self.robot.drive(speed, turn_rate, self.params.physics_period_s)
+        if self.roomba is not None:
+            self.robot.pose = np.array(self.roomba.pose)
+        else:
+            speed, turn_rate = self.gate.command(self._now_s())
+            self.robot.drive(speed, turn_rate, self.params.physics_period_s)
         stamp = self._stamp()
         self._clock_pub.publish(ClockMsg(clock=stamp))
         if self._sim_ns >= self._next_frame_ns:
@@ -150,6 +179,12 @@ class SimNode(Node):
         alpha, distance = self.robot.state()
         self._truth_pub.publish(observation_msg(alpha, distance,
                                                 self.renderer.square_in_view(pose), stamp))
+
+    def destroy_node(self) -> None:
+        """Release the virtual Roomba's pty with the node."""
+        if self.roomba is not None:
+            self.roomba.close()
+        super().destroy_node()
 
 
 def main(args=None) -> None:
