@@ -23,6 +23,8 @@ DISTORTION_MODELS = {'plumb_bob': (4, 5, 8, 12, 14), 'rational_polynomial': (8, 
                      'equidistant': (4,)}
 """Supported distortion models and the numbers of coefficients each accepts."""
 
+_UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-12)
+
 
 @dataclasses.dataclass(frozen=True)
 class CameraModel:
@@ -71,7 +73,8 @@ class CameraModel:
         pixels = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
         if self.fisheye:
             return self._fisheye_rays(pixels)
-        xy = cv2.undistortPoints(pixels.reshape(-1, 1, 2), self.k, self.d).reshape(-1, 2)
+        xy = cv2.undistortPoints(pixels.reshape(-1, 1, 2), self.k, self.d, None, None, None,
+                                 _UNDISTORT_CRITERIA).reshape(-1, 2)
         rays = np.column_stack([xy, np.ones(len(xy))])
         return rays / np.linalg.norm(rays, axis=1, keepdims=True)
 

@@ -129,9 +129,10 @@ class GeometricEstimator:
 def eq14_alpha(upper_left: np.ndarray, upper_right: np.ndarray) -> float:
     """Eq. 14: alpha = acos(r / |upper_right - upper_left|), r the columns between the two.
 
-    The angle is that of the square's top edge against the image rows. Its sign, which Eq. 14
-    leaves out, is positive (left) when the left corner sits lower in the image than the right
-    one, as for a square on the left of a wide-angle image.
+    The angle is that of the square's top edge against the image rows. Eq. 14 leaves out the
+    sign; here it is positive (left) when the left corner sits higher in the image than the
+    right one, as for a square on the left of an equidistant fisheye's image, whose tangential
+    scale (theta / sin theta) grows off the axis and lifts the square's outer end.
     """
     (il, nl), (ih, nh) = upper_left, upper_right
     length = math.hypot(ih - il, nh - nl)
@@ -139,7 +140,7 @@ def eq14_alpha(upper_left: np.ndarray, upper_right: np.ndarray) -> float:
         return 0.0
     r = abs(ih - il)
     alpha = math.acos(min(1.0, r / length))  # Eq. 14
-    return alpha if nl >= nh else -alpha
+    return alpha if nl <= nh else -alpha
 
 
 @dataclasses.dataclass(frozen=True)

@@ -61,7 +61,7 @@ class DetectorConfig:
     """Outline area over its convex hull's area (undistorted when the camera is known)."""
     approx_epsilon: float = 0.04
     """Polygon approximation tolerance, as a fraction of the outline's perimeter."""
-    fill_range: tuple[float, float] = (0.9, 1.12)
+    fill_range: tuple[float, float] = (0.85, 1.25)
     """Undistorted outline area over its quadrilateral's area, camera known."""
     image_fill_range: tuple[float, float] = (0.85, 1.4)
     """The same in image space, camera unknown (a fisheye bulges a near square's edges)."""

@@ -12,6 +12,8 @@ import math
 import cv2
 import numpy as np
 
+from dock_perception.camera_model import CameraModel, fisheye_camera
+
 FOCAL_PX = 204.0
 WIDTH, HEIGHT = 640, 480
 WALL_BGR = (196, 204, 210)
@@ -39,8 +41,10 @@ def to_optical(points: np.ndarray, pose: tuple[float, float, float],
     return np.column_stack([-left, -d[:, 2], ahead])
 
 
-def project(optical: np.ndarray) -> np.ndarray:
-    """Equidistant projection of optical-frame points, valid beyond 90 degrees too."""
+def project(optical: np.ndarray, camera: CameraModel | None = None) -> np.ndarray:
+    """Project optical-frame points: the equidistant fisheye (any angle), or a camera model."""
+    if camera is not None:
+        return camera.project(optical)
     theta = np.arctan2(np.hypot(optical[:, 0], optical[:, 1]), optical[:, 2])
     phi = np.arctan2(optical[:, 1], optical[:, 0])
     return np.column_stack([(WIDTH - 1) / 2 + FOCAL_PX * theta * np.cos(phi),
@@ -71,16 +75,17 @@ SUPERSAMPLE = 8
 
 
 def fill(image: np.ndarray, world: np.ndarray, pose: tuple[float, float, float],
-         bgr: tuple[int, int, int]) -> None:
+         bgr: tuple[int, int, int], camera: CameraModel | None = None) -> None:
     """Blend a filled world outline into a float image by its pixel coverage (in place).
 
     Coverage comes from the polygon filled in a patch supersampled 8 times each way, so edges
     land within about 1/16 pixel of where the camera model puts them.
     """
     optical = to_optical(world, pose)
-    if np.any(optical[:, 2] <= 0.01):
+    off_axis = np.arctan2(np.hypot(optical[:, 0], optical[:, 1]), optical[:, 2])
+    if np.any(off_axis > (1.5 if camera is not None else 3.0)):
         return
-    pixels = project(optical)
+    pixels = project(optical, camera)
     x0, y0 = np.floor(pixels.min(axis=0)).astype(int) - 1
     x1, y1 = np.ceil(pixels.max(axis=0)).astype(int) + 2
     x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, WIDTH), min(y1, HEIGHT)
@@ -99,21 +104,21 @@ def fill(image: np.ndarray, world: np.ndarray, pose: tuple[float, float, float],
 
 def render(pose: tuple[float, float, float], rng: np.random.Generator | None = None, *,
            square: bool = True, square_size_m: float = 0.20, noise: float = 4.0,
-           blur_px: float = 0.0, light: float = 1.0, distractors: tuple[str, ...] = ()
-           ) -> np.ndarray:
+           blur_px: float = 0.0, light: float = 1.0, distractors: tuple[str, ...] = (),
+           camera: CameraModel | None = None) -> np.ndarray:
     """Return a 640x480 bgr8 frame of the wall, the square and distractors seen from pose."""
     image = np.empty((HEIGHT, WIDTH, 3), np.float32)
     image[:] = WALL_BGR
     image[HEIGHT // 2 + 60:] = FLOOR_BGR
     h = square_size_m / 2
     if 'disc' in distractors:
-        fill(image, disc((0.5, 0.25), 0.12), pose, ORANGE_BGR)
+        fill(image, disc((0.5, 0.25), 0.12), pose, ORANGE_BGR, camera)
     if 'bar' in distractors:
-        fill(image, outline((-0.5, 0.25), 0.3, 0.03), pose, ORANGE_BGR)
+        fill(image, outline((-0.5, 0.25), 0.3, 0.03), pose, ORANGE_BGR, camera)
     if 'blue_square' in distractors:
-        fill(image, outline((0.35, 0.6), h, h), pose, (200, 80, 20))
+        fill(image, outline((0.35, 0.6), h, h), pose, (200, 80, 20), camera)
     if square:
-        fill(image, outline((0.0, 0.25), h, h), pose, ORANGE_BGR)
+        fill(image, outline((0.0, 0.25), h, h), pose, ORANGE_BGR, camera)
     if blur_px > 0:
         image = cv2.GaussianBlur(image, (0, 0), blur_px)
     image *= light
@@ -129,10 +134,21 @@ def truth(pose: tuple[float, float, float]) -> tuple[float, float]:
     return alpha, math.hypot(x, y)
 
 
-def square_corners_px(pose: tuple[float, float, float], square_size_m: float = 0.20
-                      ) -> np.ndarray:
+def square_corners_px(pose: tuple[float, float, float], square_size_m: float = 0.20,
+                      camera: CameraModel | None = None) -> np.ndarray:
     """The square's corners (TL, TR, BR, BL as the camera sees them) in pixels."""
     h = square_size_m / 2
     world = np.array([[0, -h, 0.25 + h], [0, h, 0.25 + h], [0, h, 0.25 - h],
                       [0, -h, 0.25 - h]])
-    return project(to_optical(world, pose))
+    return project(to_optical(world, pose), camera)
+
+
+CAMERA = fisheye_camera(WIDTH, HEIGHT, FOCAL_PX)
+"""The model of the camera these frames are drawn with."""
+
+
+def whole_square_in_view(pose: tuple[float, float, float], margin_px: float = 3.0) -> bool:
+    """True when the square's whole (curved) outline is inside the image, off the border."""
+    pixels = project(to_optical(outline((0.0, 0.25), 0.1, 0.1), pose))
+    return bool(np.all(pixels >= margin_px) and np.all(pixels[:, 0] <= WIDTH - 1 - margin_px)
+                and np.all(pixels[:, 1] <= HEIGHT - 1 - margin_px))
