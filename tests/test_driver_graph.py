@@ -54,13 +54,6 @@ def drive_until(graph: Graph, pub: Any, msg: Any, condition: Callable[[], bool],
         graph.spin_for(0.05)
 
 
-def recorder(graph: Graph, topic: str, msg_type: Any) -> list[Any]:
-    """Keep every message of a topic in a list for the rest of the test."""
-    received: list[Any] = []
-    graph.node.create_subscription(msg_type, topic, received.append, 10)
-    return received
-
-
 def yaw(msg: Odometry) -> float:
     q = msg.pose.pose.orientation
     return 2.0 * math.atan2(q.z, q.w)
@@ -70,7 +63,7 @@ def test_commands_reach_the_wheels_with_rep103_signs(graph: Graph,
                                                       robot: VirtualRoomba) -> None:
     """Forward moves both wheels and odom x; a positive angular z turns left in wheels and odom."""
     start_driver(graph, robot)
-    odom = recorder(graph, 'odom', Odometry)
+    odom = graph.subscribe('odom', Odometry)
     pub = graph.publisher('cmd_vel', Twist)
     drive_until(graph, pub, twist(0.2, 0.0), lambda: robot.wheels == (200, 200))
     drive_until(graph, pub, twist(0.2, 0.0), lambda: odom and odom[-1].pose.pose.position.x > 0.05)
@@ -106,9 +99,9 @@ def test_watchdog_stops_the_wheels(graph: Graph, robot: VirtualRoomba) -> None:
 def test_garbage_and_cut_frames_are_survived(graph: Graph, robot: VirtualRoomba) -> None:
     """Through garbage and cut frames, odom and battery keep coming and the link stays up."""
     start_driver(graph, robot)
-    odom = recorder(graph, 'odom', Odometry)
-    battery = recorder(graph, 'battery', BatteryState)
-    diagnostics = recorder(graph, 'diagnostics', DiagnosticArray)
+    odom = graph.subscribe('odom', Odometry)
+    battery = graph.subscribe('battery', BatteryState)
+    diagnostics = graph.subscribe('diagnostics', DiagnosticArray)
     graph.spin_until(lambda: odom, 10.0, 'first odom')
     odom.clear()
     battery.clear()
@@ -129,7 +122,7 @@ def test_garbage_and_cut_frames_are_survived(graph: Graph, robot: VirtualRoomba)
 def test_pty_closing_and_coming_back_is_recovered(graph: Graph, robot: VirtualRoomba) -> None:
     """Link loss is reported within 1 s; when the port returns the robot waits for new commands."""
     start_driver(graph, robot, cmd_timeout_s=5)
-    diagnostics = recorder(graph, 'diagnostics', DiagnosticArray)
+    diagnostics = graph.subscribe('diagnostics', DiagnosticArray)
     pub = graph.publisher('cmd_vel', Twist)
     drive_until(graph, pub, twist(0.1, 0.0), lambda: robot.wheels == (100, 100))
     robot.close_port()
@@ -155,8 +148,8 @@ def test_pty_closing_and_coming_back_is_recovered(graph: Graph, robot: VirtualRo
 def test_docked_and_hazards_are_published(graph: Graph, robot: VirtualRoomba) -> None:
     """Bumper and Home Base show on their topics; a bump stops forward driving."""
     start_driver(graph, robot)
-    bumper = recorder(graph, 'bumper', Bool)
-    docked = recorder(graph, 'docked', Bool)
+    bumper = graph.subscribe('bumper', Bool)
+    docked = graph.subscribe('docked', Bool)
     pub = graph.publisher('cmd_vel', Twist)
     drive_until(graph, pub, twist(0.1, 0.0), lambda: robot.wheels == (100, 100))
     robot.world.bump_right = True
