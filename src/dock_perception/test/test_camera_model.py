@@ -75,7 +75,7 @@ def test_camera_info_yaml_round_trip(camera: CameraModel, tmp_path: pathlib.Path
 
 def test_reads_a_camera_calibration_parsers_file() -> None:
     """The YAML that ROS's camera_calibration writes (flow-style lists) is read."""
-    text = '''image_width: 640
+    text = """image_width: 640
 image_height: 480
 camera_name: narrow_stereo
 camera_matrix:
@@ -95,7 +95,7 @@ projection_matrix:
   rows: 3
   cols: 4
   data: [328.3, 0, 301.1, 0, 0, 388.9, 225.6, 0, 0, 0, 1, 0]
-'''
+"""
     name, camera = load_camera_info_yaml(text)
     assert name == 'narrow_stereo'
     assert camera.k[0, 0] == pytest.approx(430.2) and camera.d[0] == pytest.approx(-0.337)
