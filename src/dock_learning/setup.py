@@ -22,6 +22,7 @@ setup(
     entry_points={
         'console_scripts': [
             'experiment = dock_learning.experiment:main',
+            'learner_node = dock_learning.learner_node:main',
         ],
     },
 )
