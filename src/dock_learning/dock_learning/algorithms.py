@@ -12,14 +12,16 @@ import numpy as np
 from dock_learning.agent import Agent, read_saved
 from dock_learning.errors import ConfigError
 from dock_learning.lspi_agents import Lspi, LspiConfig, LspiPlus, LspiPlusConfig
+from dock_learning.model_based import ModelLspiPlus, ModelLspiPlusConfig
 from dock_learning.tabular import (DynaQ, DynaQConfig, DynaQPS, DynaQPSConfig, DynaQPSDE,
                                    DynaQPSDEConfig, QLearning, QLearningConfig)
 
 __all__ = ['ALGORITHMS', 'PAPER_ALGORITHMS', 'load_agent', 'make_agent', 'make_config']
 
 ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
-    'lspi_plus': (LspiPlus, LspiPlusConfig()),
-    'lspi': (Lspi, LspiConfig()),
+    'lspi_plus': (ModelLspiPlus, ModelLspiPlusConfig()),
+    # Less random exploration than the paper's 0.4: random turns make the robot drift off.
+    'lspi': (Lspi, LspiConfig(epsilon=0.1)),
     'q_learning': (QLearning, QLearningConfig()),
     'dyna_q': (DynaQ, DynaQConfig()),
     'dyna_q_ps': (DynaQPS, DynaQPSConfig()),
@@ -27,6 +29,7 @@ ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
     # The paper's own settings exactly: Eq. 3's basis, epsilon 0.4, gamma 0.9.
     'lspi_paper': (Lspi, LspiConfig(basis='paper')),
     'lspi_plus_paper': (LspiPlus, LspiPlusConfig(basis='paper')),
+    'lspi_plus_literal': (LspiPlus, LspiPlusConfig(epsilon=0.1)),
 }
 """name -> (agent class, default configuration)."""
 

@@ -315,17 +315,15 @@ def plot_curves(summary: dict[str, Any], path: pathlib.Path, ceiling: float | No
 
 
 def find_ceiling(config: ExperimentConfig) -> float | None:
-    """The optimal policy's success rate from dock_sim.ceiling, when the env is dock_sim's."""
-    if not config.env.startswith('dock_sim'):
+    """The optimal policy's success rate (dock_sim.ceiling), when the env is dock_sim's."""
+    if config.env.partition(':')[0].partition('.')[0] != 'dock_sim':
         return None
     try:
-        module = importlib.import_module('dock_sim.ceiling')
+        from dock_sim.ceiling import ceiling
     except ImportError:
         return None
-    value = getattr(module, 'success_rate', None)
-    if callable(value):
-        return float(value(**dict(config.env_kwargs)))
-    return float(value) if isinstance(value, (int, float)) else None
+    env = load_factory(config.env)(**dict(config.env_kwargs))
+    return float(ceiling(env.config).success)
 
 
 def run_experiment(config: ExperimentConfig, jobs: int | None = None,

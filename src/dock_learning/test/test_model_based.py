@@ -1,0 +1,72 @@
+"""LSPI+ with the learned local model: interpolation, model and planning checked exactly."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dock_learning.algorithms import make_agent
+from dock_learning.errors import ConfigError
+from dock_learning.model_based import multilinear
+
+LOW, HIGH = np.array([0.0, 0.0]), np.array([1.0, 1.0])
+
+
+def test_multilinear_is_exact_on_bilinear_functions() -> None:
+    """Interpolating f = 1 + 2x + 3y + 4xy on a grid reproduces f anywhere in the box."""
+    x, y = np.meshgrid(np.linspace(0, 1, 5), np.linspace(0, 1, 4), indexing='ij')
+    table = 1 + 2 * x + 3 * y + 4 * x * y
+    u = np.random.default_rng(0).random((50, 2))
+    expected = 1 + 2 * u[:, 0] + 3 * u[:, 1] + 4 * u[:, 0] * u[:, 1]
+    np.testing.assert_allclose(multilinear(table, u), expected)
+    np.testing.assert_allclose(multilinear(table, np.array([[2.0, -1.0]])), [1 + 2])
+
+
+def test_model_relocates_displacements_and_copies_landing_outcomes() -> None:
+    """Nodes move by their nearest transitions' mean step; outcomes are the nearest landing's."""
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), neighbours=2,
+                       grid_points=(3, 3), dense_trials=0)
+    agent.observe(np.array([0.5, 0.5]), 0, -1.0, np.array([0.5, 0.4]), False)
+    agent.observe(np.array([0.5, 0.9]), 0, -1.0, np.array([0.5, 0.7]), False)
+    agent.observe(np.array([0.5, 0.2]), 1, 10.0, np.array([0.5, 0.0]), True)
+    nexts, rewards, ends = agent.model()
+    # Action 0: the two transitions step (0, -0.1) and (0, -0.2): every node moves (0, -0.15).
+    np.testing.assert_allclose(nexts[0], agent.nodes + [0.0, -0.15])
+    # Action 1 has only a terminal transition, which then serves: step (0, -0.2).
+    np.testing.assert_allclose(nexts[1], agent.nodes + [0.0, -0.2])
+    # Node (0.5, 0) under action 1 lands at (0.5, -0.2): nearest landing is the terminal one.
+    centre_bottom = 3 * 1 + 0
+    assert rewards[1][centre_bottom] == 10.0 and ends[1][centre_bottom]
+    assert rewards[0][3 * 1 + 2] == -1.0 and not ends[0][3 * 1 + 2]
+
+
+def test_planning_solves_the_models_bellman_equations() -> None:
+    """A one-step corridor: from the far end, -1 then +10 gives V = -1 + 0.9 * 10."""
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), neighbours=1,
+                       grid_points=(2, 3), tol=1e-9, gamma=0.9)
+    for a in (0, 1):
+        agent.observe(np.array([0.0, 1.0]), a, -1.0, np.array([0.0, 0.5]), False)
+        agent.observe(np.array([0.0, 0.5]), a, 10.0, np.array([0.0, 0.0]), True)
+    agent.end_trial()
+    v = agent.v.reshape(2, 3)
+    assert v[0, 1] == pytest.approx(10.0)
+    assert v[0, 2] == pytest.approx(-1 + 0.9 * 10.0)
+    np.testing.assert_allclose(agent.q_values(np.array([[0.0, 1.0]])), [[8.0, 8.0]])
+
+
+def test_plans_on_the_documented_schedule(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Planning after each of the first dense_trials trials, then every plan_interval-th."""
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), dense_trials=2,
+                       plan_interval=3, grid_points=(3, 3))
+    planned = []
+    monkeypatch.setattr(agent, 'plan', lambda: planned.append(agent.trials))
+    for _ in range(7):
+        agent.observe(np.array([0.5, 0.5]), 0, -1.0, np.array([0.5, 0.4]), True)
+        agent.end_trial()
+    assert planned == [1, 2, 3, 6]
+
+
+def test_grid_must_match_the_state_dimension() -> None:
+    """A 3-D planning grid for a 2-D state is refused."""
+    with pytest.raises(ConfigError, match='one entry per state dimension'):
+        make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), grid_points=(3, 3, 3))
