@@ -1,19 +1,16 @@
 """Run parts of the node graph as real processes and watch them over DDS.
 
 A `Graph` owns a ROS domain of its own (so concurrent graphs never hear each other), starts
-executables from `install/<pkg>/lib/<pkg>/` the way `ros2 run` would, and carries a probe node
-in the test process that waits for topics, collects messages and publishes. `close()` always
-stops and reaps every process it started, with its children: SIGINT first (the clean shutdown a
-user's Ctrl-C gives), then SIGTERM, then SIGKILL.
+executables from `install/<pkg>/lib/<pkg>/` the way `ros2 run` would (with dock_sim.bringup,
+which `make demo` uses too), and carries a probe node in the test process that waits for
+topics, collects messages and publishes. `close()` always stops and reaps every process it
+started, with its children: SIGINT first (the clean shutdown a user's Ctrl-C gives), then
+SIGTERM, then SIGKILL.
 """
 
 from __future__ import annotations
 
-import itertools
-import os
 import pathlib
-import signal
-import subprocess
 import sys
 import time
 from typing import Any, Callable, Iterable, Sequence
@@ -24,106 +21,23 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-INSTALL = ROOT / 'install'
+from dock_sim.bringup import executable, graph_env, next_domain_id, Process, ros_args
 
-# Fast DDS derives its ports from the domain id; 1..101 stays below Linux's ephemeral ports.
-_DOMAIN_IDS = itertools.cycle(
-    [1 + (os.getpid() + i) % 101 for i in range(101)])
+ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 class GraphError(RuntimeError):
     """A graph did not do what the test waited for; the message carries the process logs."""
 
 
-def executable(package: str, name: str) -> pathlib.Path:
-    """Return the installed path of an executable, as `ros2 run package name` finds it."""
-    path = INSTALL / package / 'lib' / package / name
-    if not path.is_file():
-        raise GraphError(f'{path} does not exist: run `make setup` to build the workspace')
-    return path
-
-
-class Process:
-    """One process of the graph, in its own process group, logging to a file."""
-
-    def __init__(self, name: str, argv: Sequence[str], env: dict[str, str],
-                 log_path: pathlib.Path) -> None:
-        self.name = name
-        self.argv = list(argv)
-        self.log_path = log_path
-        self._log = open(log_path, 'wb')
-        self.popen = subprocess.Popen(
-            self.argv, env=env, stdin=subprocess.DEVNULL, stdout=self._log,
-            stderr=subprocess.STDOUT, start_new_session=True)
-        self.pgid = self.popen.pid
-
-    @property
-    def pid(self) -> int:
-        """The process id (also its process group id)."""
-        return self.popen.pid
-
-    def poll(self) -> int | None:
-        """Return the exit code, or None while it runs."""
-        return self.popen.poll()
-
-    def log(self) -> str:
-        """Everything the process printed so far."""
-        if not self._log.closed:
-            self._log.flush()
-        return self.log_path.read_text(errors='replace')
-
-    def signal(self, sig: int) -> None:
-        """Send a signal to the whole process group."""
-        try:
-            os.killpg(self.pgid, sig)
-        except ProcessLookupError:
-            pass
-
-    def group_alive(self) -> bool:
-        """True while any process of the group (the process or its children) exists."""
-        try:
-            os.killpg(self.pgid, 0)
-        except ProcessLookupError:
-            return False
-        return True
-
-    def wait(self, timeout: float) -> int:
-        """Wait for the process to exit and return its exit code."""
-        return self.popen.wait(timeout=timeout)
-
-    def stop(self, grace_s: float = 5.0) -> int | None:
-        """Stop the process and its children, escalating to SIGKILL, reap it, return its code."""
-        for sig, wait_s in ((signal.SIGINT, grace_s), (signal.SIGTERM, 3.0),
-                            (signal.SIGKILL, 5.0)):
-            self.signal(sig)
-            deadline = time.monotonic() + wait_s
-            while self._running() and time.monotonic() < deadline:
-                time.sleep(0.05)
-            if not self._running():
-                break
-        self._log.close()
-        return self.popen.returncode
-
-    def _running(self) -> bool:
-        return self.poll() is None or self.group_alive()
-
-
 class Graph:
     """Processes of one test in their own ROS domain, and a probe node to watch them."""
 
     def __init__(self, log_dir: pathlib.Path, domain_id: int | None = None) -> None:
-        self.domain_id = next(_DOMAIN_IDS) if domain_id is None else domain_id
+        self.domain_id = next_domain_id() if domain_id is None else domain_id
         self.log_dir = log_dir
         self.processes: list[Process] = []
-        self.env = dict(os.environ)
-        self.env.update({
-            'ROS_DOMAIN_ID': str(self.domain_id),
-            'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-            'PYTHONUNBUFFERED': '1',
-            'RCUTILS_COLORIZED_OUTPUT': '0',
-        })
-        self.env.pop('ROS_LOCALHOST_ONLY', None)
+        self.env = graph_env(self.domain_id)
         self.context = Context()
         rclpy.init(context=self.context, domain_id=self.domain_id)
         self.node = Node('graph_probe', context=self.context)
@@ -133,11 +47,7 @@ class Graph:
     def start(self, package: str, name: str, *args: str,
               params: dict[str, Any] | None = None, label: str | None = None) -> Process:
         """Start an installed executable with ROS arguments, as `ros2 run` would."""
-        argv = [str(executable(package, name)), *args]
-        if params:
-            argv += ['--ros-args'] + [
-                item for key, value in params.items()
-                for item in ('-p', f'{key}:={_param_text(value)}')]
+        argv = [str(executable(package, name)), *args, *ros_args(params)]
         return self.start_command(argv, label or name)
 
     def start_command(self, argv: Sequence[str], label: str) -> Process:
@@ -220,8 +130,3 @@ class Graph:
     def _absolute(self, topic: str) -> str:
         return topic if topic.startswith('/') else '/' + topic
 
-
-def _param_text(value: Any) -> str:
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    return str(value)

@@ -8,7 +8,8 @@ import signal
 import pytest
 
 from dock_interfaces.msg import DockObservation
-from graph_harness import executable, Graph, GraphError, ROOT
+from dock_sim.bringup import BringupError, executable
+from graph_harness import Graph, GraphError, ROOT
 
 TALKER = ROOT / 'tests' / 'probes' / 'observation_talker.py'
 
@@ -50,5 +51,5 @@ def test_wait_for_missing_topic_fails_clearly(graph: Graph) -> None:
 
 def test_missing_executable_names_the_fix() -> None:
     """Asking for an executable that is not installed says to build the workspace."""
-    with pytest.raises(GraphError, match='make setup'):
+    with pytest.raises(BringupError, match='make setup'):
         executable('dock_sim', 'no_such_node')

@@ -1,0 +1,132 @@
+"""Bring up parts of the node graph as real processes, as `ros2 run` and a launch file would.
+
+The PyPI wheels of ROS 2 carry no `launch`; this is the small part of it the project needs,
+with no rclpy: find an executable where `ros2 run` finds it (`<prefix>/lib/<package>/<name>`
+on AMENT_PREFIX_PATH), give it `--ros-args`, run it in its own process group with its output
+in a log file, and stop it the way a user would (Ctrl-C, then SIGTERM, then SIGKILL, to the
+whole group) and reap it. `make demo` and the graph tests both start the graph with it.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import pathlib
+import signal
+import subprocess
+import time
+from typing import Any, Sequence
+
+__all__ = ['BringupError', 'Process', 'executable', 'graph_env', 'next_domain_id', 'ros_args']
+
+# Fast DDS derives its ports from the domain id; 1..101 stays below Linux's ephemeral ports.
+_DOMAIN_IDS = itertools.cycle([1 + (os.getpid() + i) % 101 for i in range(101)])
+
+
+class BringupError(RuntimeError):
+    """An executable could not be found or started; the message says what to do."""
+
+
+def next_domain_id() -> int:
+    """A ROS domain id for a new graph, distinct from the previous ones of this process."""
+    return next(_DOMAIN_IDS)
+
+
+def executable(package: str, name: str) -> pathlib.Path:
+    """The installed path of an executable, as `ros2 run package name` finds it."""
+    prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    for prefix in prefixes:
+        path = pathlib.Path(prefix) / 'lib' / package / name
+        if path.is_file():
+            return path
+    raise BringupError(f'no executable {name} of package {package} on AMENT_PREFIX_PATH: run '
+                       '`make setup` and `source scripts/env.sh`')
+
+
+def ros_args(params: dict[str, Any] | None = None,
+             remaps: dict[str, str] | None = None) -> list[str]:
+    """`--ros-args` setting parameters and remapping names (empty when there are none)."""
+    items = [item for key, value in (params or {}).items()
+             for item in ('-p', f'{key}:={_param_text(value)}')]
+    items += [item for old, new in (remaps or {}).items() for item in ('-r', f'{old}:={new}')]
+    return ['--ros-args', *items] if items else []
+
+
+def graph_env(domain_id: int) -> dict[str, str]:
+    """This environment, confined to one ROS domain on this machine, with unbuffered logs."""
+    env = dict(os.environ)
+    env.update({'ROS_DOMAIN_ID': str(domain_id), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+                'PYTHONUNBUFFERED': '1', 'RCUTILS_COLORIZED_OUTPUT': '0'})
+    env.pop('ROS_LOCALHOST_ONLY', None)
+    return env
+
+
+class Process:
+    """One process of the graph, in its own process group, logging to a file."""
+
+    def __init__(self, name: str, argv: Sequence[str], env: dict[str, str],
+                 log_path: pathlib.Path) -> None:
+        self.name = name
+        self.argv = list(argv)
+        self.log_path = log_path
+        self._log = open(log_path, 'wb')
+        self.popen = subprocess.Popen(
+            self.argv, env=env, stdin=subprocess.DEVNULL, stdout=self._log,
+            stderr=subprocess.STDOUT, start_new_session=True)
+        self.pgid = self.popen.pid
+
+    @property
+    def pid(self) -> int:
+        """The process id (also its process group id)."""
+        return self.popen.pid
+
+    def poll(self) -> int | None:
+        """Return the exit code, or None while it runs."""
+        return self.popen.poll()
+
+    def log(self) -> str:
+        """Everything the process printed so far."""
+        if not self._log.closed:
+            self._log.flush()
+        return self.log_path.read_text(errors='replace')
+
+    def signal(self, sig: int) -> None:
+        """Send a signal to the whole process group."""
+        try:
+            os.killpg(self.pgid, sig)
+        except ProcessLookupError:
+            pass
+
+    def group_alive(self) -> bool:
+        """True while any process of the group (the process or its children) exists."""
+        try:
+            os.killpg(self.pgid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+
+    def wait(self, timeout: float) -> int:
+        """Wait for the process to exit and return its exit code."""
+        return self.popen.wait(timeout=timeout)
+
+    def stop(self, grace_s: float = 5.0) -> int | None:
+        """Stop the process and its children, escalating to SIGKILL, reap it, return its code."""
+        for sig, wait_s in ((signal.SIGINT, grace_s), (signal.SIGTERM, 3.0),
+                            (signal.SIGKILL, 5.0)):
+            self.signal(sig)
+            deadline = time.monotonic() + wait_s
+            while self._running() and time.monotonic() < deadline:
+                time.sleep(0.05)
+            if not self._running():
+                break
+        self._log.close()
+        return self.popen.returncode
+
+    def _running(self) -> bool:
+        return self.poll() is None or self.group_alive()
+
+
+def _param_text(value: Any) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    return str(value)
