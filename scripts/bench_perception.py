@@ -6,7 +6,8 @@ default noise and lighting; errors of the geometric estimator and of the paper's
 linear and inverse-size interpolation, calibrated on renders at 1 m and 2 m) against the true
 state, over the frames where the whole square is in the picture. False detections: frames with
 dock_sim's distractors and no square. Speed: detection + estimation per frame on one core, and
-OpenCV's ArUco detector on the same frames. Prints Markdown tables, writes
+OpenCV's ArUco detector on the same frames (wall time, and the thread's CPU time, which other
+processes on a busy machine do not inflate). Prints Markdown tables, writes
 results/bench/perception.json.
 """
 
@@ -30,6 +31,69 @@ from dock_sim.world import state_of
 ALPHAS_DEG = np.arange(-80, 81, 10)
 DISTANCES_M = np.round(np.arange(0.2, 3.01, 0.2), 2)
 POSITIONS_DEG = (-40, -20, 0, 20, 40)
+
+
+class CoverageRenderer(Renderer):
+    """dock_sim's renderer with polygons drawn by their exact pixel coverage.
+
+    dock_sim draws with cv2.fillPoly(LINE_AA), which puts edges up to 0.7 px outside where the
+    camera model projects them; this draws each polygon in a patch supersampled 8 x 8 and
+    averages it down, so edges land within ~0.06 px. It shows what the estimator does when the
+    image is where the model says; the difference to dock_sim's own renders is the renderer's.
+    """
+
+    def _draw(self, image: np.ndarray, pose: np.ndarray, outline: np.ndarray,
+              bgr: tuple[int, int, int], gain: float) -> None:
+        cam = self.camera
+        if pose[0] + cam.forward_m * math.cos(pose[2]) <= 0:
+            return
+        pts = cam.world_to_optical(pose, outline)
+        if np.degrees(cam.field_angle(pts)).max() > self.scene.max_field_deg:
+            pts = self._clip_to_field(pts)
+            if pts is None:
+                return
+        px = cam.project(pts)
+        x0, y0 = np.maximum(np.floor(px.min(axis=0)).astype(int) - 1, 0)
+        x1 = min(int(np.ceil(px[:, 0].max())) + 2, cam.width)
+        y1 = min(int(np.ceil(px[:, 1].max())) + 2, cam.height)
+        if x1 <= x0 or y1 <= y0:
+            return
+        f = 8
+        patch = np.zeros(((y1 - y0) * f, (x1 - x0) * f), np.uint8)
+        fine = ((px - (x0, y0) + 0.5) * f - 0.5) * 256
+        cv2.fillPoly(patch, [np.round(fine).astype(np.int32)], 255, cv2.LINE_8, shift=8)
+        cover = cv2.resize(patch, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA)
+        cover = cover[..., None].astype(np.float32) / 255
+        colour = np.array([min(255.0, c * gain) for c in bgr], np.float32)
+        region = image[y0:y1, x0:x1]
+        region[:] = np.clip(region * (1 - cover) + colour * cover, 0, 255).astype(np.uint8)
+
+
+def edge_offsets(renderer: Renderer) -> dict[str, float]:
+    """How far outside the model's outline the renderer draws the square's edges, pixels.
+
+    Straight ahead at 1 m, without noise: each edge's position from the pixel coverage of the
+    row or column through the square's centre, against the model's projection of its midpoint.
+    """
+    pose = pose_of(0, 1.0, 0)
+    image = renderer.render(pose).astype(np.float64)
+    score = image[..., 2] - image[..., 0]
+    cam = renderer.camera
+    h = renderer.scene.square_size_m / 2
+    z = renderer.scene.square_height_m
+    mid = cam.project(cam.world_to_optical(pose, np.array(
+        [[0, -h, z], [0, h, z], [0, 0, z + h], [0, 0, z - h]])))
+    row, col = int(round(cam.cy)), int(round(cam.cx))
+    wall = np.median(score[row, int(mid[0, 0]) - 30:int(mid[0, 0]) - 5])
+    orange = np.median(score[row, int(mid[0, 0]) + 5:int(mid[1, 0]) - 5])
+
+    def covered(line: np.ndarray, start: int, stop: int) -> float:
+        return float(np.clip((line[start:stop] - wall) / (orange - wall), 0, 1).sum())
+
+    width = covered(score[row], int(mid[0, 0]) - 6, int(mid[1, 0]) + 7)
+    height = covered(score[:, col], int(mid[2, 1]) - 6, int(mid[3, 1]) + 7)
+    return {'width_excess_px': width - (mid[1, 0] - mid[0, 0]),
+            'height_excess_px': height - (mid[3, 1] - mid[2, 1])}
 
 
 def pose_of(alpha_deg: float, distance_m: float, position_deg: float) -> np.ndarray:
@@ -63,11 +127,11 @@ def summary(alpha_err_deg: list[float], dist_err: list[float]) -> dict[str, floa
             'distance_p95_pct': float(np.percentile(d, 95))}
 
 
-def accuracy(scene: Scene, seed: int) -> dict:
+def accuracy(scene: Scene, seed: int, renderer_type: type = Renderer) -> dict:
     """Run the grid; return detection counts and per-estimator error summaries."""
     sim = SimCamera()
     camera = camera_of(sim)
-    renderer = Renderer(sim, scene, np.random.default_rng(seed))
+    renderer = renderer_type(sim, scene, np.random.default_rng(seed))
     detector = SquareDetector(camera=camera)
     geometric = GeometricEstimator(camera, scene.square_size_m, sim.forward_m)
     calibration = calibrate_paper(renderer, camera)
@@ -110,7 +174,7 @@ def accuracy(scene: Scene, seed: int) -> dict:
             'median_ms_all_frames': 1e3 * float(np.median(times)), '_frames': frames}
 
 
-def false_detections(seed: int, count: int = 1000) -> dict:
+def false_detections(seed: int, count: int = 2000) -> dict:
     """Detections on frames with the distractors and without the square."""
     sim = SimCamera()
     renderer = Renderer(sim, Scene(distractors=True, square_height_m=50.0),
@@ -142,54 +206,65 @@ def speed(frames: list[np.ndarray]) -> dict:
     for name, fn in (('dock_perception', ours), ('aruco', aruco.detectMarkers)):
         for image in frames[:20]:
             fn(image)
-        times = []
+        wall, cpu = [], []
         for _ in range(3):
             for image in frames:
-                start = time.perf_counter()
+                start, start_cpu = time.perf_counter(), time.thread_time()
                 fn(image)
-                times.append(time.perf_counter() - start)
-        results[name] = {'median_ms': 1e3 * float(np.median(times)),
-                         'p95_ms': 1e3 * float(np.percentile(times, 95))}
+                cpu.append(time.thread_time() - start_cpu)
+                wall.append(time.perf_counter() - start)
+        results[name] = {'median_ms': 1e3 * float(np.median(wall)),
+                         'p95_ms': 1e3 * float(np.percentile(wall, 95)),
+                         'cpu_median_ms': 1e3 * float(np.median(cpu))}
     return results
 
 
 def main() -> None:
     cv2.setNumThreads(1)
-    noisy = accuracy(Scene(), seed=0)
-    hard = accuracy(Scene(distractors=True, blur_sigma=1.0), seed=1)
-    frames = noisy.pop('_frames')
-    hard.pop('_frames')
+    runs = {'noise': accuracy(Scene(), seed=0),
+            'noise_blur_distractors': accuracy(Scene(distractors=True, blur_sigma=1.0), seed=1),
+            'noise_exact_edges': accuracy(Scene(), seed=0, renderer_type=CoverageRenderer)}
+    frames = runs['noise'].pop('_frames')
+    for run in runs.values():
+        run.pop('_frames', None)
     false = false_detections(seed=2)
     timing = speed(frames)
+    quiet = Scene(noise_std=0.0, lighting=(1.0, 1.0))
+    offsets = {name: edge_offsets(kind(SimCamera(), quiet, np.random.default_rng(0)))
+               for name, kind in (('dock_sim', Renderer), ('exact_edges', CoverageRenderer))}
     targets = {'alpha_median_deg': '<= 0.5', 'alpha_p95_deg': '<= 1.5',
                'distance_median_pct': '<= 2', 'distance_p95_pct': '<= 5'}
-    rows = []
-    for label, run in (('noise', noisy), ('noise, blur 1 px, distractors', hard)):
-        for name, s in run['estimators'].items():
-            rows.append([label, name] + [s[k] for k in targets])
+    labels = {'noise': 'dock_sim, noise', 'noise_blur_distractors':
+              'dock_sim, noise, blur 1 px, distractors',
+              'noise_exact_edges': 'exact-coverage edges, noise'}
+    rows = [[labels[label], name] + [s[k] for k in targets]
+            for label, run in runs.items() for name, s in run['estimators'].items()]
+    noisy = runs['noise']
     print(table(f'Accuracy over the state-space grid ({noisy["detected"]} frames with the '
-                'whole square, noise on)',
-                ['scene', 'estimator', '|alpha err| median deg', 'p95 deg',
+                'whole square)',
+                ['renderer, scene', 'estimator', '|alpha err| median deg', 'p95 deg',
                  '|dist err| median %', 'p95 %'],
                 rows + [['target', 'geometric'] + list(targets.values())]))
+    print(table('Where the renderers draw the square (straight ahead at 1 m, no noise)',
+                ['renderer', 'width drawn minus model, px', 'height drawn minus model, px'],
+                [[name, o['width_excess_px'], o['height_excess_px']]
+                 for name, o in offsets.items()]))
     print(table('Detection and false detections', ['measure', 'value', 'target'], [
-        ['detected / whole square in picture (noise)',
-         f'{noisy["detected"]}/{noisy["in_view"]} = {noisy["detection_rate"]:.4f}', '>= 0.99'],
-        ['the same with blur and distractors',
-         f'{hard["detected"]}/{hard["in_view"]} = {hard["detection_rate"]:.4f}', '>= 0.99'],
+        [f'detected / whole square in picture ({labels[label]})',
+         f'{run["detected"]}/{run["in_view"]} = {run["detection_rate"]:.4f}', '>= 0.99']
+        for label, run in runs.items()] + [
         ['false detections, distractors and no square',
          f'{false["false_detections"]}/{false["frames"]} = {false["rate"]:.4f}', '<= 0.001'],
     ]))
     print(table(f'Speed per 640x480 frame, one core ({len(frames)} frames x 3)',
-                ['detector', 'median ms', 'p95 ms', 'target'], [
+                ['detector', 'median ms', 'p95 ms', 'CPU median ms', 'target'], [
                     ['dock_perception detect + geometric estimate',
-                     timing['dock_perception']['median_ms'], timing['dock_perception']['p95_ms'],
-                     '<= 2 ms median'],
+                     *timing['dock_perception'].values(), '<= 2 ms median'],
                     ['cv2.aruco.ArucoDetector.detectMarkers (DICT_4X4_50)',
-                     timing['aruco']['median_ms'], timing['aruco']['p95_ms'], ''],
+                     *timing['aruco'].values(), ''],
                 ]))
-    path = write('perception', {'noise': noisy, 'noise_blur_distractors': hard,
-                                'false_detections': false, 'speed': timing})
+    path = write('perception', {**runs, 'edge_offsets': offsets, 'false_detections': false,
+                                'speed': timing})
     print(f'wrote {path}')
 
 

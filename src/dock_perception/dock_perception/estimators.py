@@ -70,7 +70,8 @@ class GeometricEstimator:
         self.square_size_m = square_size_m
         self.camera_forward_m = camera_forward_m
         h = square_size_m / 2
-        # The square's frame: x right, y down, z into the wall; corners BL, BR, TR, TL.
+        # The square's frame: x right, y down, z into the wall; corners BL, BR, TR, TL (the
+        # order SOLVEPNP_IPPE_SQUARE requires).
         self._object = np.array([[-h, h, 0], [h, h, 0], [h, -h, 0], [-h, -h, 0]], np.float64)
 
     def estimate(self, detection: Detection) -> Estimate | None:
@@ -78,8 +79,12 @@ class GeometricEstimator:
         if detection.corners_normalized is None:
             return self._estimate_partial(detection)
         corners = detection.corners_normalized
-        ok, rvec, tvec = cv2.solvePnP(self._object, corners[[3, 2, 1, 0]].reshape(-1, 1, 2),
-                                      np.eye(3), None, flags=cv2.SOLVEPNP_ITERATIVE)
+        image = corners[[3, 2, 1, 0]].reshape(-1, 1, 2)
+        ok, rvec, tvec = cv2.solvePnP(self._object, image, np.eye(3), None,
+                                      flags=cv2.SOLVEPNP_IPPE_SQUARE)
+        if not ok or not np.all(np.isfinite(tvec)):  # IPPE fails on an exactly frontal view
+            ok, rvec, tvec = cv2.solvePnP(self._object, image, np.eye(3), None,
+                                          flags=cv2.SOLVEPNP_ITERATIVE)
         if not ok or not np.all(np.isfinite(tvec)) or tvec[2, 0] <= 0:
             return None
         # The diagonals meet at the image of the centre, a better bearing than PnP's off axis.

@@ -2,17 +2,18 @@
 
 The pipeline (Section V.B of the paper detects "an orange square"; these are the steps):
 
-1. Colour: HSV thresholds on a frame shrunk by `downscale` (area averaging), opened with a 3x3
-   kernel so sensor noise leaves no blobs; connected components with their areas. Only the
+1. Colour: HSV thresholds on a frame shrunk by `search_downscale` (area averaging, which also
+   averages sensor noise away); connected components with their areas. Only the
    `max_candidates` largest components go further, so the work per frame is bounded even on
    a frame of pure noise.
-2. Each candidate, largest first, is thresholded again at full resolution in its own region of
-   interest and its outline traced. Checks: area, colour (the outline is filled with orange),
-   solidity (convex), and shape. With a camera model the outline is first undistorted, so a
-   square's edges are straight even through a fisheye: four vertices, its area that of their
-   quadrilateral, and the homography of a unit square onto it has orthogonal columns of equal
-   length, as the image of a square under a pinhole must. Without a camera model the looser
-   image-space checks apply. Discs fail the vertex count and fill, bars fail the squareness.
+2. Each candidate, largest first, is thresholded again in its own region of interest (at full
+   resolution, or shrunk when it is large) and its outline traced. Checks: area, colour (the
+   outline is filled with orange), solidity (convex), and shape. With a camera model the
+   outline is first undistorted into a view frame turned towards it, so a square's edges are
+   straight even through a fisheye and even 90 degrees off the axis: four vertices, its area
+   that of their quadrilateral; after step 4, its left and right edges vertical (the camera is
+   level), and not much wider than tall. Without a camera model looser image-space checks
+   apply. Discs fail the vertex count and the fill, bars the width or the verticality.
 3. A square touching the image border is reported as partial, without corners, if what is
    seen of it is a convex quadrilateral (undistorted) between a quarter and 1.2 times as wide
    as it is tall: a piece of a square, not of a bar or a disc.
@@ -37,6 +38,8 @@ from dock_perception.errors import FrameError
 __all__ = ['Detection', 'DetectorConfig', 'SquareDetector', 'check_frame', 'cross']
 
 _KERNEL = np.ones((3, 3), np.uint8)
+_NEXT = np.array([1, 2, 3, 0])
+_PREVIOUS = np.array([3, 0, 1, 2])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,8 +52,10 @@ class DetectorConfig:
     """Minimum HSV saturation of an orange pixel."""
     min_value: int = 50
     """Minimum HSV value of an orange pixel (dim light)."""
+    search_downscale: int = 4
+    """Shrink factor of the first colour pass, which finds the candidate blobs."""
     downscale: int = 2
-    """Shrink factor of the first colour pass."""
+    """Shrink factor at which a large blob is examined."""
     max_candidates: int = 6
     """At most this many colour blobs are examined per frame, largest first."""
     min_area_px: float = 30.0
@@ -65,16 +70,17 @@ class DetectorConfig:
     """Undistorted outline area over its quadrilateral's area, camera known."""
     image_fill_range: tuple[float, float] = (0.85, 1.4)
     """The same in image space, camera unknown (a fisheye bulges a near square's edges)."""
-    max_side_ratio: float = 3.0
-    """Largest ratio of the homography's column lengths (1 for a square), camera known."""
-    max_skew_cos: float = 0.35
-    """Largest cosine between the homography's columns (0 for a square), camera known."""
     max_vertical_tilt: float = 0.2
     """Largest |dx/dy| of the left and right edges, undistorted (0: the camera is level)."""
     max_width_over_height: float = 1.3
     """Largest width over height of the undistorted square (1 seen face on)."""
+    max_edge_height_ratio: float = 3.0
+    """Largest ratio of the left and right edges' heights (perspective), camera known."""
     min_image_side_ratio: float = 0.25
     """Shortest over longest side of the image quadrilateral, camera unknown."""
+    max_field_deg: float = 102.0
+    """Outlines reaching farther off the optical axis are not trusted: a fisheye's rim, where
+    the lens's field ends in a circle that cuts shapes as the image border does."""
     border_px: int = 2
     """An outline this close to the image border is partial."""
     profile_half_px: float = 4.0
@@ -87,8 +93,8 @@ class DetectorConfig:
     def __post_init__(self) -> None:
         if not 0 <= self.hue_range[0] < self.hue_range[1] <= 180:
             raise ValueError(f'hue_range must be increasing in [0, 180], got {self.hue_range}')
-        if self.downscale < 1 or self.max_candidates < 1:
-            raise ValueError('downscale and max_candidates must be at least 1')
+        if min(self.search_downscale, self.downscale, self.max_candidates) < 1:
+            raise ValueError('search_downscale, downscale and max_candidates must be at least 1')
 
 
 class Detection(NamedTuple):
@@ -132,6 +138,7 @@ class SquareDetector:
         c = self.config
         self._low = np.array([c.hue_range[0], c.min_saturation, c.min_value], np.uint8)
         self._high = np.array([c.hue_range[1], 255, 255], np.uint8)
+        self._min_axis_cos = math.cos(math.radians(c.max_field_deg))
 
     def mask(self, bgr: np.ndarray) -> np.ndarray:
         """Return the opened orange mask (255 where orange) of a bgr8 image."""
@@ -143,24 +150,32 @@ class SquareDetector:
         check_frame(image)
         c = self.config
         height, width = image.shape[:2]
-        s = c.downscale
-        small = image if s == 1 else cv2.resize(
-            image, (width // s, height // s), interpolation=cv2.INTER_AREA)
-        count, _, stats, _ = cv2.connectedComponentsWithStats(
-            self.mask(small), connectivity=8, ltype=cv2.CV_16U)
+        s = c.search_downscale
+        search = cv2.resize(image, (width // s, height // s), interpolation=cv2.INTER_AREA)
+        # Area averaging over s x s pixels has already smoothed the sensor noise away.
+        mask = cv2.inRange(cv2.cvtColor(search, cv2.COLOR_BGR2HSV), self._low, self._high)
+        _, _, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8,
+                                                          ltype=cv2.CV_16U)
         areas = stats[1:, cv2.CC_STAT_AREA]
         margin = int(c.profile_half_px) + 4
+        shrunk = None
         for index in np.argsort(-areas)[:c.max_candidates]:
             if areas[index] * s * s < c.min_area_px / 2:
                 break
-            x, y, w, h = stats[index + 1, :4]
-            # A large blob is examined in the shrunk frame: as precise, and the work bounded.
-            scale = s if max(w, h) * s > c.large_px else 1
-            source = small if scale == s else image
-            x, y, w, h = x * s // scale, y * s // scale, w * s // scale, h * s // scale
-            x0, y0 = max(0, x - margin - s), max(0, y - margin - s)
-            x1 = min(source.shape[1], x + w + margin + s)
-            y1 = min(source.shape[0], y + h + margin + s)
+            x, y, w, h = stats[index + 1, :4] * s
+            # A large blob is examined in a shrunk frame: as precise, and the work bounded.
+            scale = c.downscale if max(w, h) > c.large_px else 1
+            if scale == 1:
+                source = image
+            else:
+                if shrunk is None:
+                    shrunk = cv2.resize(image, (width // scale, height // scale),
+                                        interpolation=cv2.INTER_AREA)
+                source = shrunk
+            x, y, w, h = x // scale, y // scale, w // scale, h // scale
+            pad = margin + s
+            x0, y0 = max(0, x - pad), max(0, y - pad)
+            x1, y1 = min(source.shape[1], x + w + pad), min(source.shape[0], y + h + pad)
             detection = self._examine(source, scale, x0, y0, x1, y1)
             if detection is not None:
                 return detection
@@ -194,6 +209,8 @@ class SquareDetector:
         rotation, space = None, outline
         if self.camera is not None:
             rays = self.camera.rays(outline)
+            if np.min(rays[:, 2]) < self._min_axis_cos:
+                return None
             mean = rays.mean(axis=0)
             rotation = _yaw(math.atan2(mean[0], mean[2]))
             view = rays @ rotation
@@ -211,14 +228,14 @@ class SquareDetector:
         n = len(outline)
         if (vertices[1] - vertices[0]) % n > (vertices[3] - vertices[0]) % n:
             local, outline, vertices = local[::-1], outline[::-1], n - 1 - vertices
-        points, edge = self._edge_points(roi, mask, x0, y0, local, vertices)
+        points, weights = self._edge_points(roi, mask, x0, y0, local, vertices)
         points = (points + 0.5) * scale - 0.5
         if self.camera is None:
-            corners = _intersect_edges(points, edge)
+            corners = _intersect_edges(points, weights)
             return None if corners is None else Detection(False, corners, None, None, outline,
                                                           bbox)
-        view = self.camera.rays(points) @ rotation
-        corners = _intersect_edges(view[:, :2] / view[:, 2:], edge)
+        view = self.camera.rays(points.reshape(-1, 2)) @ rotation
+        corners = _intersect_edges((view[:, :2] / view[:, 2:]).reshape(points.shape), weights)
         if corners is None or not _looks_square(corners, c):
             return None
         corners_px = self.camera.project(np.column_stack([corners, np.ones(4)]) @ rotation.T)
@@ -259,7 +276,7 @@ class SquareDetector:
         bl, br = sorted(top[2:], key=lambda i: quad[i, 0])
         quad = quad[[tl, tr, br, bl]]
         if self.camera is None:
-            sides = np.linalg.norm(quad - np.roll(quad, -1, axis=0), axis=1)
+            sides = np.linalg.norm(quad - quad[_NEXT], axis=1)
             if sides.min() < c.min_image_side_ratio * sides.max():
                 return None
         distances = np.linalg.norm(space[:, None, :] - quad[None, :, :], axis=2)
@@ -268,9 +285,10 @@ class SquareDetector:
     def _edge_points(self, roi: np.ndarray, mask: np.ndarray, x0: int, y0: int,
                      outline: np.ndarray, vertices: np.ndarray
                      ) -> tuple[np.ndarray, np.ndarray]:
-        """Return sub-pixel edge points (pixels) and their edge, 0-3: TL-TR, TR-BR, BR-BL, BL-TL.
+        """Return sub-pixel edge points (4 edges x points_per_edge, pixels) and their weights.
 
-        An edge with fewer than two crossings falls back to its two outline vertices.
+        Edges are TL-TR, TR-BR, BR-BL, BL-TL. A profile without a crossing weighs 0; an edge
+        with fewer than two crossings falls back to its outline points.
         """
         c = self.config
         score = roi[:, :, 2].astype(np.float32) - roi[:, :, 0].astype(np.float32)
@@ -278,35 +296,26 @@ class SquareDetector:
         low = cv2.mean(score, cv2.bitwise_not(cv2.dilate(mask, _KERNEL, iterations=2)))[0]
         steps = np.arange(-c.profile_half_px, c.profile_half_px + 0.25, 0.5, dtype=np.float32)
         n = len(outline)
-        centre = outline[vertices].mean(axis=0)
-        index, edge = [], []
-        for j in range(4):
-            start, length = vertices[j], (vertices[(j + 1) % 4] - vertices[j]) % n
-            count = min(c.points_per_edge, max(2, length))
-            picks = np.round(np.linspace(0.2 * length, 0.8 * length, count)).astype(int)
-            index.append((start + picks) % n)
-            edge.append(np.full(count, j))
-        index, edge = np.concatenate(index), np.concatenate(edge)
-        reach = np.maximum(2, ((np.roll(vertices, -1) - vertices) % n) // 10)[edge]
+        lengths = (vertices[_NEXT] - vertices) % n
+        fractions = np.linspace(0.2, 0.8, c.points_per_edge)
+        index = (vertices[:, None] + np.round(fractions * lengths[:, None]).astype(int)) % n
+        reach = np.maximum(2, lengths // 10)[:, None]
         tangent = outline[(index + reach) % n] - outline[(index - reach) % n]
-        normal = np.column_stack([tangent[:, 1], -tangent[:, 0]])
-        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-9)
-        inward = np.sum(normal * (outline[index] - centre), axis=1) < 0
-        normal[inward] *= -1
+        normal = np.stack([tangent[..., 1], -tangent[..., 0]], axis=-1)
+        normal /= np.maximum(np.hypot(normal[..., :1], normal[..., 1:]), 1e-9)
         base = outline[index]
-        samples = (base - (x0, y0))[:, None, :] + steps[None, :, None] * normal[:, None, :]
-        profile = cv2.remap(score, samples[..., 0].astype(np.float32),
-                            samples[..., 1].astype(np.float32), cv2.INTER_LINEAR,
+        inward = np.sum(normal * (base - outline[vertices].mean(axis=0)), axis=-1) < 0
+        normal[inward] *= -1
+        samples = (base - (x0, y0))[..., None, :] + steps[:, None] * normal[..., None, :]
+        samples = samples.reshape(-1, len(steps), 2).astype(np.float32)
+        profile = cv2.remap(score, samples[..., 0], samples[..., 1], cv2.INTER_LINEAR,
                             borderMode=cv2.BORDER_REPLICATE)
         offset, found = _crossings(profile, steps, (high + low) / 2)
-        points = base + offset[:, None] * normal
-        for j in range(4):
-            if np.count_nonzero(found & (edge == j)) < 2:
-                found[edge == j] = False
-                points = np.vstack([points, outline[[vertices[j], vertices[(j + 1) % 4]]]])
-                edge = np.append(edge, [j, j])
-                found = np.append(found, [True, True])
-        return points[found], edge[found]
+        points = base + offset.reshape(4, -1, 1) * normal
+        weights = found.reshape(4, -1).astype(np.float64)
+        weak = weights.sum(axis=1) < 2
+        points[weak], weights[weak] = base[weak], 1.0
+        return points, weights
 
 
 def _crossings(profile: np.ndarray, steps: np.ndarray, level: float
@@ -338,19 +347,18 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                      a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
 
 
-def _intersect_edges(points: np.ndarray, edge: np.ndarray) -> np.ndarray | None:
-    """Fit a line to each edge's points and return the four corners where adjacent ones meet."""
-    count = np.bincount(edge, minlength=4)
-    mean = np.column_stack([np.bincount(edge, points[:, 0], 4),
-                            np.bincount(edge, points[:, 1], 4)]) / count[:, None]
-    d = points - mean[edge]
-    sxx = np.bincount(edge, d[:, 0] * d[:, 0], 4)
-    syy = np.bincount(edge, d[:, 1] * d[:, 1], 4)
-    sxy = np.bincount(edge, d[:, 0] * d[:, 1], 4)
+def _intersect_edges(points: np.ndarray, weights: np.ndarray) -> np.ndarray | None:
+    """Fit a line to each edge's weighted points and return the corners where adjacent meet."""
+    total = weights.sum(axis=1, keepdims=True)
+    mean = (weights[..., None] * points).sum(axis=1) / total
+    d = (points - mean[:, None, :]) * np.sqrt(weights)[..., None]
+    sxx = np.sum(d[..., 0] * d[..., 0], axis=1)
+    syy = np.sum(d[..., 1] * d[..., 1], axis=1)
+    sxy = np.sum(d[..., 0] * d[..., 1], axis=1)
     angle = 0.5 * np.arctan2(2 * sxy, sxx - syy)  # direction of the total least squares line
-    normal = np.column_stack([-np.sin(angle), np.cos(angle)])
-    lines = np.column_stack([normal, -np.sum(normal * mean, axis=1)])
-    corners = cross(np.roll(lines, 1, axis=0), lines)  # edge j-1 ends where edge j starts
+    normal = np.stack([-np.sin(angle), np.cos(angle)], axis=-1)
+    lines = np.concatenate([normal, -np.sum(normal * mean, axis=1, keepdims=True)], axis=1)
+    corners = cross(lines[_PREVIOUS], lines)  # edge j-1 ends where edge j starts
     if np.any(np.abs(corners[:, 2]) < 1e-12):
         return None
     return corners[:, :2] / corners[:, 2:]
@@ -359,22 +367,15 @@ def _intersect_edges(points: np.ndarray, edge: np.ndarray) -> np.ndarray | None:
 def _looks_square(quad: np.ndarray, config: DetectorConfig) -> bool:
     """True if quad (TL, TR, BR, BL, undistorted view frame) can be the image of the square.
 
-    A square's pinhole image is the image of a unit square under a homography whose first two
-    columns are orthogonal and of equal length. The camera is level and the square hangs on a
-    vertical wall, so its left and right edges are vertical in the view frame, and it never
-    looks wider than tall by much (it can look narrower, seen obliquely).
+    The camera is level and the square hangs on a vertical wall, so in the view frame its left
+    and right edges are vertical, the nearer one the taller, and it never looks much wider than
+    tall (narrower, yes: seen obliquely). These hold at any size; a homography's shape test
+    does not, being ill-conditioned for a square a dozen pixels wide.
     """
-    unit = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float32)
-    h = cv2.getPerspectiveTransform(unit, quad.astype(np.float32))
-    h1, h2 = h[:, 0], h[:, 1]
-    n1, n2 = np.linalg.norm(h1), np.linalg.norm(h2)
-    if n1 == 0 or n2 == 0 or max(n1, n2) / min(n1, n2) > config.max_side_ratio:
+    sides = quad[_NEXT] - quad  # top, right, bottom, left
+    heights = np.abs(sides[[1, 3], 1])
+    if np.any(np.abs(sides[[1, 3], 0]) > config.max_vertical_tilt * heights):
         return False
-    if abs(h1 @ h2) / (n1 * n2) > config.max_skew_cos:
+    if heights.max() > config.max_edge_height_ratio * heights.min():
         return False
-    sides = np.roll(quad, -1, axis=0) - quad  # top, right, bottom, left
-    if np.any(np.abs(sides[[1, 3], 0]) > config.max_vertical_tilt * np.abs(sides[[1, 3], 1])):
-        return False
-    width = np.abs(sides[[0, 2], 0]).mean()
-    height = np.abs(sides[[1, 3], 1]).mean()
-    return width <= config.max_width_over_height * height
+    return np.abs(sides[[0, 2], 0]).mean() <= config.max_width_over_height * heights.mean()
