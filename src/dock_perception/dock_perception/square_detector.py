@@ -53,9 +53,9 @@ class DetectorConfig:
     min_value: int = 50
     """Minimum HSV value of an orange pixel (dim light)."""
     search_downscale: int = 4
-    """Shrink factor of the first colour pass, which finds the candidate blobs."""
+    """Shrink factor (a power of two) of the colour pass that finds the candidate blobs."""
     downscale: int = 2
-    """Shrink factor at which a large blob is examined."""
+    """Shrink factor (a power of two) at which a large blob is examined."""
     max_candidates: int = 6
     """At most this many colour blobs are examined per frame, largest first."""
     min_area_px: float = 30.0
@@ -93,8 +93,12 @@ class DetectorConfig:
     def __post_init__(self) -> None:
         if not 0 <= self.hue_range[0] < self.hue_range[1] <= 180:
             raise ValueError(f'hue_range must be increasing in [0, 180], got {self.hue_range}')
-        if min(self.search_downscale, self.downscale, self.max_candidates) < 1:
-            raise ValueError('search_downscale, downscale and max_candidates must be at least 1')
+        for name in ('search_downscale', 'downscale'):
+            value = getattr(self, name)
+            if value < 1 or value & (value - 1):
+                raise ValueError(f'{name} must be a power of two, got {value}')
+        if self.max_candidates < 1:
+            raise ValueError('max_candidates must be at least 1')
 
 
 class Detection(NamedTuple):
@@ -151,27 +155,25 @@ class SquareDetector:
         c = self.config
         height, width = image.shape[:2]
         s = c.search_downscale
-        search = cv2.resize(image, (width // s, height // s), interpolation=cv2.INTER_AREA)
+        levels = {1: image}  # the frame shrunk by 2, 4, ... by area averaging, 2 x 2 at a time
+        while max(levels) < max(s, c.downscale):
+            top = levels[max(levels)]
+            levels[2 * max(levels)] = cv2.resize(top, (top.shape[1] // 2, top.shape[0] // 2),
+                                                 interpolation=cv2.INTER_AREA)
+        search = levels[s]
         # Area averaging over s x s pixels has already smoothed the sensor noise away.
         mask = cv2.inRange(cv2.cvtColor(search, cv2.COLOR_BGR2HSV), self._low, self._high)
         _, _, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8,
                                                           ltype=cv2.CV_16U)
         areas = stats[1:, cv2.CC_STAT_AREA]
         margin = int(c.profile_half_px) + 4
-        shrunk = None
         for index in np.argsort(-areas)[:c.max_candidates]:
             if areas[index] * s * s < c.min_area_px / 2:
                 break
             x, y, w, h = stats[index + 1, :4] * s
             # A large blob is examined in a shrunk frame: as precise, and the work bounded.
             scale = c.downscale if max(w, h) > c.large_px else 1
-            if scale == 1:
-                source = image
-            else:
-                if shrunk is None:
-                    shrunk = cv2.resize(image, (width // scale, height // scale),
-                                        interpolation=cv2.INTER_AREA)
-                source = shrunk
+            source = levels[scale]
             x, y, w, h = x // scale, y // scale, w // scale, h // scale
             pad = margin + s
             x0, y0 = max(0, x - pad), max(0, y - pad)

@@ -110,7 +110,12 @@ def test_check_frame_refuses_what_is_not_a_bgr8_frame(image: object, match: str)
         check_frame(image)
 
 
-def test_config_is_validated() -> None:
-    """A hue range that is not increasing is refused."""
-    with pytest.raises(ValueError, match='hue_range'):
-        DetectorConfig(hue_range=(30, 10))
+@pytest.mark.parametrize('kwargs, match', [
+    ({'hue_range': (30, 10)}, 'hue_range'),
+    ({'search_downscale': 3}, 'search_downscale must be a power of two'),
+    ({'max_candidates': 0}, 'max_candidates'),
+])
+def test_config_is_validated(kwargs: dict, match: str) -> None:
+    """A decreasing hue range, a shrink factor not a power of two, no candidates: refused."""
+    with pytest.raises(ValueError, match=match):
+        DetectorConfig(**kwargs)
