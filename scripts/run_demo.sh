@@ -1,3 +1,6 @@
 #!/usr/bin/env bash
-echo "make demo: not built yet (see the open issues)" >&2
-exit 1
+# make demo: the simulated graph learning to dock online (see scripts/demo.py for options).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/env.sh
+exec python scripts/demo.py "$@"

@@ -332,7 +332,8 @@ class OnlineTrials:
             self._learn(next_obs, reward, terminated, not terminated)
             self._return += reward
         if self._learning:
-            self.agent.end_trial()
+            if self._steps:
+                self.agent.end_trial()
             self.learning_trials += 1
         elif self._evaluations_left:
             self._evaluations_left -= 1

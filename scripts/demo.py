@@ -1,0 +1,192 @@
+"""make demo: the whole simulated graph learning to dock online with LSPI+.
+
+The simulator stands in for camera and Roomba. The script starts sim_node, perception_node and
+learner_node as separate processes over DDS (with dock_sim.bringup, as `ros2 run` would),
+faster than real time, and follows dock/trial: one line per trial, and after each evaluation
+(greedy trials, no learning) its success rate. It stops when an evaluation reaches the target
+or the trial budget runs out, then writes to the output folder: the learning curve (CSV and
+PNG), summary.json, the learner's checkpoint, and a GIF of a docked evaluation trial as
+perception saw it (dock/debug_image). Exit code 0 when the target was reached.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import pathlib
+import shutil
+import sys
+import time
+
+import matplotlib
+import numpy as np
+import rclpy
+from dock_interfaces.msg import TrialEvent
+from PIL import Image as PilImage
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image
+
+from dock_sim.bringup import executable, graph_env, next_domain_id, Process, ros_args
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+
+OUTCOMES = {TrialEvent.OUTCOME_DOCKED: 'docked', TrialEvent.OUTCOME_LEFT_STATE_SPACE: 'left',
+            TrialEvent.OUTCOME_TIMED_OUT: 'timed out', TrialEvent.OUTCOME_INTERRUPTED:
+            'interrupted', 5: 'missed'}
+
+
+class Monitor:
+    """Follow the trials, keep the learning curve and the frames of the current trial."""
+
+    def __init__(self, eval_trials: int) -> None:
+        self.eval_trials = eval_trials
+        self.learning_done = 0
+        self.recent: list[bool] = []
+        self.evaluation: list[bool] = []
+        self.curve: list[tuple[int, float]] = []
+        self.frames: list[np.ndarray] = []
+        self.best_gif: list[np.ndarray] = []
+
+    def on_trial(self, msg: TrialEvent) -> None:
+        if msg.outcome == TrialEvent.OUTCOME_STARTED:
+            self.frames = []
+            return
+        docked = msg.outcome == TrialEvent.OUTCOME_DOCKED
+        kind = 'learning' if msg.learning else 'evaluation'
+        if msg.learning:
+            self.learning_done += 1
+            self.recent = (self.recent + [docked])[-10:]
+        elif msg.outcome != TrialEvent.OUTCOME_INTERRUPTED:
+            self.evaluation.append(docked)
+            if docked and self.frames:
+                self.best_gif = self.frames
+        rolling = sum(self.recent) / len(self.recent) if self.recent else 0.0
+        print(f'trial {msg.trial:4d}  {kind:10s} {OUTCOMES.get(msg.outcome, msg.outcome):12s}'
+              f' steps {msg.steps:3d}  return {msg.total_reward:7.1f}  '
+              f'learning success (last 10) {rolling:.2f}', flush=True)
+        if len(self.evaluation) == self.eval_trials:
+            success = sum(self.evaluation) / self.eval_trials
+            self.curve.append((self.learning_done, success))
+            print(f'== evaluation after {self.learning_done} learning trials: greedy success '
+                  f'{success:.2f} ({sum(self.evaluation)}/{self.eval_trials})', flush=True)
+            self.evaluation = []
+
+    def on_debug_image(self, msg: Image) -> None:
+        if msg.encoding != 'bgr8' or len(self.frames) > 400:
+            return
+        frame = np.frombuffer(msg.data, np.uint8).reshape(msg.height, msg.width, 3)
+        self.frames.append(frame[::2, ::2, ::-1].copy())
+
+
+def write_results(out: pathlib.Path, monitor: Monitor, args: argparse.Namespace,
+                  reached: bool, wall_s: float) -> None:
+    with open(out / 'curve.csv', 'w', newline='') as f:
+        writer = csv.writer(f)
+        writer.writerow(['learning_trials', 'greedy_success'])
+        writer.writerows(monitor.curve)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    if monitor.curve:
+        x, y = zip(*monitor.curve)
+        ax.plot(x, [100 * v for v in y], 'o-', label=args.algorithm)
+    ax.axhline(100 * args.target, color='grey', linestyle='--', label='target')
+    ax.set_xlabel('learning trials')
+    ax.set_ylabel('successful docking (%)')
+    ax.set_ylim(0, 105)
+    ax.set_title('make demo: learning online over DDS, greedy evaluations')
+    ax.legend(loc='lower right')
+    fig.tight_layout()
+    fig.savefig(out / 'curve.png', dpi=120)
+    plt.close(fig)
+    if monitor.best_gif:
+        frames = [PilImage.fromarray(f) for f in monitor.best_gif[::2]]
+        frames[0].save(out / 'docking.gif', save_all=True, append_images=frames[1:],
+                       duration=100, loop=0)
+    summary = {'algorithm': args.algorithm, 'target': args.target, 'reached': reached,
+               'learning_trials': monitor.learning_done, 'wall_time_s': round(wall_s, 1),
+               'real_time_factor': args.real_time_factor,
+               'curve': [{'learning_trials': n, 'greedy_success': s} for n, s in monitor.curve]}
+    (out / 'summary.json').write_text(json.dumps(summary, indent=2))
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--algorithm', default='lspi_plus')
+    parser.add_argument('--real-time-factor', type=float, default=3.0)
+    parser.add_argument('--budget', type=int, default=60, help='learning trials at most')
+    parser.add_argument('--target', type=float, default=0.9,
+                        help='stop when an evaluation reaches this greedy success')
+    parser.add_argument('--eval-every', type=int, default=5)
+    parser.add_argument('--eval-trials', type=int, default=10)
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--max-wall-s', type=float, default=600.0)
+    parser.add_argument('--out', type=pathlib.Path, default=pathlib.Path('results/demo'))
+    args = parser.parse_args()
+
+    out = args.out
+    shutil.rmtree(out, ignore_errors=True)
+    out.mkdir(parents=True)
+    domain = next_domain_id()
+    env = graph_env(domain)
+    sim_time = {'use_sim_time': True}
+    nodes = [
+        ('dock_sim', 'sim_node', {'real_time_factor': args.real_time_factor,
+                                  'seed': args.seed}),
+        ('dock_perception', 'perception_node', sim_time),
+        ('dock_learning', 'learner_node', {**sim_time, 'algorithm': args.algorithm,
+                                           'seed': args.seed, 'checkpoint_dir':
+                                           str(out / 'checkpoint'), 'obs_timeout_s': 1.0,
+                                           'eval_every': args.eval_every,
+                                           'eval_trials': args.eval_trials}),
+    ]
+    print(f'make demo: {args.algorithm} at {args.real_time_factor}x real time, ROS domain '
+          f'{domain}; logs in {out}/', flush=True)
+    processes = [Process(exe, [str(executable(pkg, exe)), *ros_args(params)], env,
+                         out / f'{exe}.log') for pkg, exe, params in nodes]
+    context = Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = Node('demo_monitor', context=context,
+                parameter_overrides=[Parameter('use_sim_time', value=True)])
+    monitor = Monitor(args.eval_trials)
+    node.create_subscription(TrialEvent, 'dock/trial', monitor.on_trial, 100)
+    node.create_subscription(Image, 'dock/debug_image', monitor.on_debug_image,
+                             qos_profile_sensor_data)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    start = time.monotonic()
+    reached = False
+    try:
+        while time.monotonic() - start < args.max_wall_s:
+            executor.spin_once(timeout_sec=0.1)
+            if monitor.curve and monitor.curve[-1][1] >= args.target:
+                reached = True
+                break
+            if monitor.learning_done >= args.budget and not monitor.evaluation:
+                break
+            dead = [p.name for p in processes if p.poll() is not None]
+            if dead:
+                print(f'make demo: {dead} exited; see {out}/', file=sys.stderr)
+                break
+    except KeyboardInterrupt:
+        pass
+    finally:
+        for process in reversed(processes):
+            process.stop()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    wall = time.monotonic() - start
+    write_results(out, monitor, args, reached, wall)
+    verdict = 'reached' if reached else 'did not reach'
+    print(f'make demo: {verdict} {args.target:.0%} greedy success after '
+          f'{monitor.learning_done} learning trials in {wall:.0f} s; results in {out}/')
+    return 0 if reached else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
