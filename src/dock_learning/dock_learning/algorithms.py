@@ -27,8 +27,8 @@ ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
     'dyna_q_ps': (DynaQPS, DynaQPSConfig()),
     'dyna_q_ps_de': (DynaQPSDE, DynaQPSDEConfig()),
     # The paper's own settings exactly: Eq. 3's basis, epsilon 0.4, gamma 0.9.
-    'lspi_paper': (Lspi, LspiConfig(basis='paper')),
-    'lspi_plus_paper': (LspiPlus, LspiPlusConfig(basis='paper')),
+    'lspi_paper': (Lspi, LspiConfig(basis='paper', update_interval=1)),
+    'lspi_plus_paper': (LspiPlus, LspiPlusConfig(basis='paper', update_interval=1)),
     'lspi_plus_literal': (LspiPlus, LspiPlusConfig(epsilon=0.1)),
 }
 """name -> (agent class, default configuration)."""

@@ -38,6 +38,10 @@ class LspiConfig:
     """Cap on LSTDQ solves per policy iteration, for when policies cycle."""
     ridge: float = 1e-3
     """Tikhonov term added to G before solving, so a singular G still gives finite weights."""
+    dense_trials: int = 20
+    """Policy iteration after every one of the first this many trials ..."""
+    update_interval: int = 5
+    """... then after every update_interval-th trial (1: after every trial, as the paper)."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.gamma < 1:
@@ -48,6 +52,8 @@ class LspiConfig:
             raise ConfigError(f'max_iterations must be >= 1, got {self.max_iterations}')
         if self.ridge < 0 or self.tol <= 0:
             raise ConfigError('ridge must be >= 0 and tol > 0')
+        if self.update_interval < 1:
+            raise ConfigError(f'update_interval must be >= 1, got {self.update_interval}')
 
 
 class SampleStore:
@@ -111,7 +117,9 @@ class Lspi(Agent):
 
     def end_trial(self) -> None:
         super().end_trial()
-        if self.samples.n:
+        c = self.config
+        due = self.trials <= c.dense_trials or self.trials % c.update_interval == 0
+        if self.samples.n and due:
             self.improve()
 
     def improve(self) -> None:

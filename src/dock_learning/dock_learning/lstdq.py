@@ -2,7 +2,8 @@
 
 The state-action features are block features: phi(s, a) holds psi(s) in the block of action a
 (see features.py). With psi precomputed for every sample, one LSTDQ iteration is two dense
-matrix products, so 10,000 samples with 30 features take about a millisecond.
+matrix products; LSPI computes the policy-independent part once per run of policy
+iteration, so an iteration is one product: about 2 ms for 10,000 samples and 30 features.
 """
 
 from __future__ import annotations
@@ -43,6 +44,14 @@ def solve(G: np.ndarray, b: np.ndarray, ridge: float) -> np.ndarray:
     return np.linalg.lstsq(A, b, rcond=1e-10)[0]
 
 
+def _next_features(psi_next: np.ndarray, next_actions: np.ndarray, absorbing: np.ndarray,
+                   n_actions: int) -> np.ndarray:
+    """phi(s', pi(s')), zero where s' is absorbing."""
+    phi_next = block_features(psi_next, next_actions, n_actions)
+    phi_next[absorbing] = 0.0
+    return phi_next
+
+
 def lstdq(psi: np.ndarray, actions: np.ndarray, rewards: np.ndarray, psi_next: np.ndarray,
           next_actions: np.ndarray, absorbing: np.ndarray, n_actions: int, gamma: float,
           ridge: float, weights: np.ndarray | None = None) -> np.ndarray:
@@ -53,12 +62,10 @@ def lstdq(psi: np.ndarray, actions: np.ndarray, rewards: np.ndarray, psi_next: n
     `weights` counts each sample that many times (the model-based LSQ uses cell counts).
     """
     phi = block_features(psi, actions, n_actions)
-    keep = ~absorbing
-    phi_next = np.zeros_like(phi)
-    phi_next[keep] = block_features(psi_next[keep], next_actions[keep], n_actions)
-    lhs = phi if weights is None else phi * weights[:, None]
-    G = lhs.T @ (phi - gamma * phi_next)  # Eq. 7
-    b = lhs.T @ rewards  # Eq. 8
+    lhs_t = (phi if weights is None else phi * weights[:, None]).T
+    phi_next = _next_features(psi_next, next_actions, absorbing, n_actions)
+    G = lhs_t @ (phi - gamma * phi_next)  # Eq. 7
+    b = lhs_t @ rewards  # Eq. 8
     return solve(G, b, ridge)
 
 
@@ -79,9 +86,14 @@ def lspi(psi: np.ndarray, actions: np.ndarray, rewards: np.ndarray, psi_next: np
          max_iterations: int, ridge: float, weights: np.ndarray | None = None) -> LspiResult:
     """Policy iteration (Lagoudakis & Parr 2003): LSTDQ, then greedy improvement, repeated."""
     w = w0
+    # Only phi(s', pi(s')) changes with the policy: the rest of Eqs. 7-8 is computed once.
+    phi = block_features(psi, actions, n_actions)
+    lhs_t = np.ascontiguousarray((phi if weights is None else phi * weights[:, None]).T)
+    G0, b = lhs_t @ phi, lhs_t @ rewards
     for i in range(1, max_iterations + 1):
-        w_new = lstdq(psi, actions, rewards, psi_next, greedy_actions(psi_next, w, n_actions),
-                      absorbing, n_actions, gamma, ridge, weights)
+        pi = greedy_actions(psi_next, w, n_actions)
+        G = G0 - gamma * (lhs_t @ _next_features(psi_next, pi, absorbing, n_actions))
+        w_new = solve(G, b, ridge)
         converged = np.linalg.norm(w_new - w) < tol
         w = w_new
         if converged:

@@ -24,13 +24,14 @@ import dataclasses
 import itertools
 
 import numpy as np
+from scipy import sparse
 from scipy.spatial import cKDTree
 
 from dock_learning.agent import Agent
 from dock_learning.errors import ConfigError
 from dock_learning.lspi_agents import SampleStore
 
-__all__ = ['ModelLspiPlus', 'ModelLspiPlusConfig', 'multilinear']
+__all__ = ['ModelLspiPlus', 'ModelLspiPlusConfig', 'interpolation_weights', 'multilinear']
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,6 +54,8 @@ class ModelLspiPlusConfig:
     """Plan after every one of the first this many trials ..."""
     plan_interval: int = 5
     """... and after every plan_interval-th trial from then on, when the model changes little."""
+    bootstrap: bool = True
+    """Act on the model of a bootstrap resample of the transitions (Thompson-style exploration)."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.gamma < 1:
@@ -65,18 +68,28 @@ class ModelLspiPlusConfig:
             raise ConfigError(f'grid_points must be >= 2 each, got {self.grid_points}')
 
 
+def interpolation_weights(shape: tuple[int, ...], u: np.ndarray
+                          ) -> tuple[np.ndarray, np.ndarray]:
+    """Flat grid indices and weights, both (n, 2^d), of points u (n, d) clipped to [0, 1]^d.
+
+    The grid is regular over [0, 1]^d with `shape` points; the value at u is
+    sum(values.ravel()[index] * weight, axis=1).
+    """
+    dims = np.array(shape)
+    x = np.clip(u, 0.0, 1.0) * (dims - 1)
+    i = np.minimum(x.astype(np.int64), dims - 2)
+    f = x - i
+    corners = np.array(list(itertools.product((0, 1), repeat=len(shape))))
+    index = np.ravel_multi_index(tuple(np.moveaxis(i[:, None, :] + corners[None], 2, 0)),
+                                 shape)
+    weight = np.prod(np.where(corners[None] == 1, f[:, None, :], 1.0 - f[:, None, :]), axis=2)
+    return index, weight
+
+
 def multilinear(table: np.ndarray, u: np.ndarray) -> np.ndarray:
     """Interpolate table (a regular grid over [0, 1]^d) at points u (n, d), clipped to the box."""
-    shape = np.array(table.shape)
-    x = np.clip(u, 0.0, 1.0) * (shape - 1)
-    i = np.minimum(x.astype(np.int64), shape - 2)
-    f = x - i
-    out = np.zeros(len(u))
-    for corner in itertools.product((0, 1), repeat=len(shape)):
-        c = np.array(corner)
-        weight = np.prod(np.where(c == 1, f, 1.0 - f), axis=1)
-        out += weight * table[tuple((i + c).T)]
-    return out
+    index, weight = interpolation_weights(table.shape, u)
+    return np.sum(table.ravel()[index] * weight, axis=1)
 
 
 class ModelLspiPlus(Agent):
@@ -94,16 +107,19 @@ class ModelLspiPlus(Agent):
         self.samples = SampleStore(self.low.size, 0)
         self.v = np.zeros(len(self.nodes))
         self.q = np.zeros((len(self.nodes), n_actions))
+        self.v_act, self.q_act = self.v, self.q
         self.sweeps = 0
 
     def scale(self, states: np.ndarray) -> np.ndarray:
         return (np.atleast_2d(states) - self.low) / (self.high - self.low)
 
+    def interpolate(self, q: np.ndarray, states: np.ndarray) -> np.ndarray:
+        """Q tabulated on the nodes, (nodes, actions), at states (n, d): (n, actions)."""
+        index, weight = interpolation_weights(self.config.grid_points, self.scale(states))
+        return np.einsum('nk,nka->na', weight, q[index])
+
     def q_values(self, states: np.ndarray) -> np.ndarray:
-        u = self.scale(states)
-        shape = self.config.grid_points
-        return np.stack([multilinear(self.q[:, a].reshape(shape), u)
-                         for a in range(self.n_actions)], axis=1)
+        return self.interpolate(self.q, states)
 
     def learn(self, obs, action, reward, next_obs, terminated, truncated) -> None:
         self.samples.add(s=obs, a=action, r=reward, s_next=next_obs, absorbing=terminated)
@@ -115,11 +131,16 @@ class ModelLspiPlus(Agent):
         if self.samples.n and due:
             self.plan()
 
-    def model(self) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
-        """Per action: predicted next state (scaled), reward and termination of every node."""
+    def model(self, rows: np.ndarray | None = None
+              ) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
+        """Per action: predicted next state (scaled), reward and termination of every node.
+
+        rows selects (with repetition) the transitions the model is built from; all by default.
+        """
         s = self.samples
-        u, u_next = self.scale(s.view('s')), self.scale(s.view('s_next'))
-        a, absorbing = s.view('a'), s.view('absorbing')
+        rows = np.arange(s.n) if rows is None else rows
+        u, u_next = self.scale(s.view('s')[rows]), self.scale(s.view('s_next')[rows])
+        a, absorbing, r = s.view('a')[rows], s.view('absorbing')[rows], s.view('r')[rows]
         landings = cKDTree(u_next)
         nexts, rewards, ends = [], [], []
         for action in range(self.n_actions):
@@ -138,35 +159,53 @@ class ModelLspiPlus(Agent):
             predicted = self.nodes + step
             _, nearest = landings.query(predicted)
             nexts.append(predicted)
-            rewards.append(s.view('r')[nearest])
+            rewards.append(r[nearest])
             ends.append(absorbing[nearest])
         return nexts, rewards, ends
 
     def plan(self) -> None:
-        """Value iteration on the model from the previous values (Gordon's averager)."""
+        """Solve the model of all transitions for greedy(); a resample's for act()."""
+        self.v, self.q = self.solve(self.model(), self.v)
+        if self.config.bootstrap:
+            rows = self.rng.integers(0, self.samples.n, self.samples.n)
+            self.v_act, self.q_act = self.solve(self.model(rows), self.v_act)
+        else:
+            self.v_act, self.q_act = self.v, self.q
+
+    def exploration_scores(self, obs: np.ndarray) -> np.ndarray:
+        return self.interpolate(self.q_act, obs)[0]
+
+    def solve(self, model: tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]],
+              v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Value iteration on a model from values v (Gordon's averager): (V, Q)."""
         c = self.config
-        nexts, rewards, ends = self.model()
-        shape = c.grid_points
-        v = self.v
+        nexts, rewards, ends = model
+        # The landings stay put during the sweeps: their interpolation weights are computed
+        # once, with the discount and the termination folded in.
+        n = len(self.nodes)
+        backup = []
+        for a in range(self.n_actions):
+            index, weight = interpolation_weights(c.grid_points, nexts[a])
+            weight = c.gamma * weight * ~ends[a][:, None]
+            indptr = np.arange(0, index.size + 1, index.shape[1])
+            backup.append(sparse.csr_matrix((weight.ravel(), index.ravel(), indptr), (n, n)))
         self.sweeps = 0
         for _ in range(c.max_sweeps):
             self.sweeps += 1
-            table = v.reshape(shape)
-            q = np.stack([rewards[a] + c.gamma * np.where(ends[a], 0.0,
-                                                          multilinear(table, nexts[a]))
-                          for a in range(self.n_actions)], axis=1)
+            q = np.stack([rewards[a] + backup[a] @ v for a in range(self.n_actions)], axis=1)
             v_new = q.max(axis=1)
             done = np.abs(v_new - v).max() < c.tol
             v = v_new
             if done:
                 break
-        self.v, self.q = v, q
+        return v, q
 
     def state_arrays(self) -> dict[str, np.ndarray]:
-        return {'v': self.v, 'q': self.q,
+        return {'v': self.v, 'q': self.q, 'v_act': self.v_act, 'q_act': self.q_act,
                 **{f'sample_{k}': x for k, x in self.samples.arrays().items()}}
 
     def set_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
         self.v, self.q = arrays['v'].copy(), arrays['q'].copy()
+        self.v_act, self.q_act = arrays['v_act'].copy(), arrays['q_act'].copy()
         self.samples.set_arrays({k[len('sample_'):]: x for k, x in arrays.items()
                                  if k.startswith('sample_')})
