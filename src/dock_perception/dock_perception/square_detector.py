@@ -16,7 +16,8 @@ The pipeline (Section V.B of the paper detects "an orange square"; these are the
    apply. Discs fail the vertex count and the fill, bars the width or the verticality.
 3. A square touching the image border is reported as partial, without corners, if what is
    seen of it is a convex quadrilateral (undistorted) between a quarter and 1.2 times as wide
-   as it is tall: a piece of a square, not of a bar or a disc.
+   as it is tall, with one of the square's vertical edges: a piece of a square, not of a bar
+   or a disc.
 4. Corners to sub-pixel: along each edge the linear score R - B (linear, so blur moves its
    half-way crossing nowhere) is sampled across the edge; the half-way crossings are the edge
    points. A line is fitted through them per edge, in undistorted coordinates when the camera
@@ -79,14 +80,18 @@ class DetectorConfig:
     min_image_side_ratio: float = 0.25
     """Shortest over longest side of the image quadrilateral, camera unknown."""
     max_field_deg: float = 102.0
-    """Outlines reaching farther off the optical axis are not trusted: a fisheye's rim, where
-    the lens's field ends in a circle that cuts shapes as the image border does."""
+    """Outlines reaching farther off the optical axis, away from the image border, are not
+    trusted: there a fisheye's field ends in a circle that cuts shapes in any direction."""
     border_px: int = 2
     """An outline this close to the image border is partial."""
     profile_half_px: float = 4.0
     """Half-length of the profile sampled across an edge."""
     points_per_edge: int = 24
     """Profiles sampled per edge."""
+    small_px: int = 48
+    """A square no wider or taller than this must also fill its corners' quadrilateral."""
+    coverage_fill_range: tuple[float, float] = (0.94, 1.08)
+    """Its orange area, counted by coverage, over that quadrilateral's area."""
     large_px: int = 96
     """A blob wider or taller than this (full-resolution pixels) is examined shrunk."""
 
@@ -205,14 +210,16 @@ class SquareDetector:
         outline = (local + 0.5) * scale - 0.5
         bx, by, bw, bh = cv2.boundingRect(contour)
         bbox = ((bx + x0) * scale, (by + y0) * scale, bw * scale, bh * scale)
+        width, height = source.shape[1] * scale, source.shape[0] * scale
         b = c.border_px / scale
         partial = (bx + x0 <= b or by + y0 <= b or bx + x0 + bw >= source.shape[1] - b
                    or by + y0 + bh >= source.shape[0] - b)
         rotation, space = None, outline
         if self.camera is not None:
             rays = self.camera.rays(outline)
-            if np.min(rays[:, 2]) < self._min_axis_cos:
-                return None
+            rim = rays[:, 2] < self._min_axis_cos
+            if np.any(rim & ~_on_border(outline, c.border_px + 1, width, height)):
+                return None  # cut by the lens's rim, not by the border: not trusted
             mean = rays.mean(axis=0)
             rotation = _yaw(math.atan2(mean[0], mean[2]))
             view = rays @ rotation
@@ -223,29 +230,43 @@ class SquareDetector:
         if cv2.contourArea(points) < c.min_solidity * cv2.contourArea(cv2.convexHull(points)):
             return None
         if partial:
-            return self._partial(space, outline, bbox, rotation)
+            return self._partial(space, outline, bbox, rotation, (width, height))
         vertices = self._quadrilateral(space)
         if vertices is None:
             return None
         n = len(outline)
         if (vertices[1] - vertices[0]) % n > (vertices[3] - vertices[0]) % n:
             local, outline, vertices = local[::-1], outline[::-1], n - 1 - vertices
-        points, weights = self._edge_points(roi, mask, x0, y0, local, vertices)
+        points, weights, covered = self._edge_points(roi, mask, filled, x0, y0, local, vertices)
         points = (points + 0.5) * scale - 0.5
         if self.camera is None:
-            corners = _intersect_edges(points, weights)
-            return None if corners is None else Detection(False, corners, None, None, outline,
-                                                          bbox)
-        view = self.camera.rays(points.reshape(-1, 2)) @ rotation
-        corners = _intersect_edges((view[:, :2] / view[:, 2:]).reshape(points.shape), weights)
-        if corners is None or not _looks_square(corners, c):
+            corners_px, corners = _intersect_edges(points, weights), None
+        else:
+            view = self.camera.rays(points.reshape(-1, 2)) @ rotation
+            corners = _intersect_edges((view[:, :2] / view[:, 2:]).reshape(points.shape),
+                                       weights)
+            if corners is None or not _looks_square(corners, c):
+                return None
+            corners_px = self.camera.project(np.column_stack([corners, np.ones(4)]) @ rotation.T)
+        if corners_px is None:
             return None
-        corners_px = self.camera.project(np.column_stack([corners, np.ones(4)]) @ rotation.T)
+        if max(bw, bh) * scale <= c.small_px:
+            # Small: the orange area, counted by coverage, fills the corners' quadrilateral
+            # (a disc's tangent lines meet outside it: pi / 4).
+            fill = covered * scale * scale / max(cv2.contourArea(corners_px.astype(np.float32)),
+                                                 1e-9)
+            if not c.coverage_fill_range[0] <= fill <= c.coverage_fill_range[1]:
+                return None
         return Detection(False, corners_px, corners, rotation, outline, bbox)
 
     def _partial(self, space: np.ndarray, outline: np.ndarray, bbox: tuple[int, int, int, int],
-                 rotation: np.ndarray | None) -> Detection | None:
-        """Return a partial detection if the visible piece can be part of a square."""
+                 rotation: np.ndarray | None, size: tuple[int, int]) -> Detection | None:
+        """Return a partial detection if the visible piece can be part of a square.
+
+        What is seen must be convex and straight-edged, between a quarter and 1.2 times as wide
+        as tall, and show one of the square's vertical edges: an edge not along the border,
+        vertical (undistorted) and at least half the piece's height.
+        """
         c = self.config
         points = space.astype(np.float32)
         approx = cv2.approxPolyDP(points, c.approx_epsilon * cv2.arcLength(points, True), True)
@@ -253,8 +274,18 @@ class SquareDetector:
             return None
         fill = cv2.contourArea(points) / max(cv2.contourArea(approx), 1e-12)
         low, high = c.fill_range if self.camera is not None else c.image_fill_range
-        width, height = np.ptp(approx.reshape(-1, 2), axis=0)
+        corners = approx.reshape(-1, 2).astype(np.float64)
+        width, height = np.ptp(corners, axis=0)
         if not low <= fill <= high or not 0.25 * height <= width <= 1.2 * height:
+            return None
+        pixels = outline[np.argmin(np.linalg.norm(space[:, None, :] - corners[None], axis=2),
+                                   axis=0)]
+        on_border = _on_border(pixels, c.border_px + 1, *size)
+        sides = np.roll(corners, -1, axis=0) - corners
+        inner = ~(on_border & np.roll(on_border, -1))
+        vertical = (np.abs(sides[:, 0]) <= c.max_vertical_tilt * np.abs(sides[:, 1])) & (
+            np.abs(sides[:, 1]) >= 0.5 * height)
+        if not np.any(inner & vertical):
             return None
         return Detection(True, None, None, rotation, outline, bbox)
 
@@ -284,18 +315,22 @@ class SquareDetector:
         distances = np.linalg.norm(space[:, None, :] - quad[None, :, :], axis=2)
         return np.argmin(distances, axis=0)
 
-    def _edge_points(self, roi: np.ndarray, mask: np.ndarray, x0: int, y0: int,
-                     outline: np.ndarray, vertices: np.ndarray
-                     ) -> tuple[np.ndarray, np.ndarray]:
-        """Return sub-pixel edge points (4 edges x points_per_edge, pixels) and their weights.
+    def _edge_points(self, roi: np.ndarray, mask: np.ndarray, filled: np.ndarray, x0: int,
+                     y0: int, outline: np.ndarray, vertices: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, float]:
+        """Return sub-pixel edge points, their weights, and the area counted by coverage.
 
-        Edges are TL-TR, TR-BR, BR-BL, BL-TL. A profile without a crossing weighs 0; an edge
-        with fewer than two crossings falls back to its outline points.
+        Points are 4 edges (TL-TR, TR-BR, BR-BL, BL-TL) x points_per_edge, in the source's
+        pixels. A profile without a crossing weighs 0; an edge with fewer than two crossings
+        falls back to its outline points.
         """
         c = self.config
         score = roi[:, :, 2].astype(np.float32) - roi[:, :, 0].astype(np.float32)
         high = cv2.mean(score, cv2.erode(mask, _KERNEL, iterations=2))[0]
-        low = cv2.mean(score, cv2.bitwise_not(cv2.dilate(mask, _KERNEL, iterations=2)))[0]
+        around = cv2.dilate(mask, _KERNEL, iterations=2)
+        low = cv2.mean(score, cv2.bitwise_not(around))[0]
+        coverage = np.clip((score - low) / max(high - low, 1e-6), 0, 1)
+        covered = float(coverage[cv2.dilate(filled, _KERNEL, iterations=2) > 0].sum())
         steps = np.arange(-c.profile_half_px, c.profile_half_px + 0.25, 0.5, dtype=np.float32)
         n = len(outline)
         lengths = (vertices[_NEXT] - vertices) % n
@@ -317,7 +352,13 @@ class SquareDetector:
         weights = found.reshape(4, -1).astype(np.float64)
         weak = weights.sum(axis=1) < 2
         points[weak], weights[weak] = base[weak], 1.0
-        return points, weights
+        return points, weights, covered
+
+
+def _on_border(pixels: np.ndarray, margin: float, width: int, height: int) -> np.ndarray:
+    """True for the pixel positions (N, 2) within margin of the image border."""
+    return ((pixels[:, 0] <= margin) | (pixels[:, 1] <= margin)
+            | (pixels[:, 0] >= width - 1 - margin) | (pixels[:, 1] >= height - 1 - margin))
 
 
 def _crossings(profile: np.ndarray, steps: np.ndarray, level: float
