@@ -51,12 +51,22 @@ def test_a_square_cut_by_the_border_is_partial() -> None:
     assert detection is not None and detection.partial and detection.corners_px is None
 
 
+def test_a_bar_cut_by_the_border_is_not_a_partial_square() -> None:
+    """The orange bar running off the image's side is not reported while it is longer than
+    tall (its last sliver, a vertical end edge alone, looks like a square's: docs)."""
+    detector = SquareDetector(camera=synth.CAMERA)
+    for alpha in range(50, 67, 4):
+        image = synth.render(synth.pose_for(alpha, 1.0, 0), np.random.default_rng(6),
+                             square=False, distractors=('bar',))
+        assert detector.detect(image) is None, alpha
+
+
 @pytest.mark.parametrize('kind', ['disc', 'bar', 'blue_square'])
 def test_distractors_alone_are_not_squares(kind: str) -> None:
     """An orange disc, an orange bar and a blue square, without the dock, give nothing."""
     detector = SquareDetector(camera=synth.CAMERA)
-    for alpha in (-30, 0, 30):
-        image = synth.render(synth.pose_for(alpha, 1.2, 0), np.random.default_rng(2),
+    for alpha, distance in ((-30, 1.2), (0, 1.2), (30, 1.2), (-20, 2.8), (40, 3.0)):
+        image = synth.render(synth.pose_for(alpha, distance, 0), np.random.default_rng(2),
                              square=False, distractors=(kind,))
         assert detector.detect(image) is None
 
