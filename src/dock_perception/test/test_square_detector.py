@@ -52,9 +52,7 @@ def test_a_square_cut_by_the_border_is_partial() -> None:
 
 
 def test_a_bar_cut_by_the_border_is_not_a_partial_square() -> None:
-    """The orange bar running off the image's side is not reported while it is longer than
-    tall (its last sliver, a vertical end edge alone, looks like a square's: docs).
-    """
+    """The orange bar running off the image's side is not reported while longer than tall."""
     detector = SquareDetector(camera=synth.CAMERA)
     for alpha in range(50, 67, 4):
         image = synth.render(synth.pose_for(alpha, 1.0, 0), np.random.default_rng(6),
