@@ -139,6 +139,7 @@ def accuracy(scene: Scene, seed: int, renderer_type: type = Renderer) -> dict:
     errors: dict[str, tuple[list, list]] = {k: ([], []) for k in ('geometric', 'paper_linear',
                                                                    'paper_inverse')}
     in_view = detected = partial_seen = partial_frames = 0
+    partial: tuple[list, list] = ([], [])
     times, frames = [], []
     for alpha in ALPHAS_DEG:
         for distance in DISTANCES_M:
@@ -154,6 +155,10 @@ def accuracy(scene: Scene, seed: int, renderer_type: type = Renderer) -> dict:
                     if detection is not None:
                         partial_seen += detection.partial
                         partial_frames += 1
+                        if detection.partial and estimate is not None:
+                            partial[0].append(math.degrees(estimate.alpha_rad - true_alpha))
+                            partial[1].append((estimate.distance_m - true_distance)
+                                              / true_distance)
                     continue
                 in_view += 1
                 if len(frames) < 300:
@@ -171,6 +176,7 @@ def accuracy(scene: Scene, seed: int, renderer_type: type = Renderer) -> dict:
             'out_of_view_detections': partial_frames, 'of_which_partial': partial_seen,
             'calibration': calibration.__dict__,
             'estimators': {k: summary(*v) for k, v in errors.items()},
+            'partial_geometric': summary(*partial) if partial[0] else None,
             'median_ms_all_frames': 1e3 * float(np.median(times)), '_frames': frames}
 
 
@@ -249,6 +255,12 @@ def main() -> None:
                 ['renderer', 'width drawn minus model, px', 'height drawn minus model, px'],
                 [[name, o['width_excess_px'], o['height_excess_px']]
                  for name, o in offsets.items()]))
+    cut = runs['noise']
+    print(table('Squares cut by the image border (dock_sim, noise): geometric estimator',
+                ['out-of-view frames with a detection', 'of which partial',
+                 '|alpha err| median deg', 'p95 deg', '|dist err| median %', 'p95 %'],
+                [[cut['out_of_view_detections'], cut['of_which_partial']]
+                 + [cut['partial_geometric'][k] for k in targets]]))
     print(table('Detection and false detections', ['measure', 'value', 'target'], [
         [f'detected / whole square in picture ({labels[label]})',
          f'{run["detected"]}/{run["in_view"]} = {run["detection_rate"]:.4f}', '>= 0.99']
