@@ -129,6 +129,8 @@ class PerceptionNode(Node):
         except FrameError as exc:
             self._warn(f'ignoring image: {exc}')
             return
+        if msg.encoding == 'mono8':
+            self._warn('mono8 images carry no colour: the orange square cannot be seen')
         if self._camera is not None and (bgr.shape[1], bgr.shape[0]) != (
                 self._camera.width, self._camera.height):
             self._warn(f'ignoring image: {bgr.shape[1]}x{bgr.shape[0]} but camera_info says '

@@ -43,8 +43,11 @@ def camera_info_to_model(msg: CameraInfo) -> CameraModel:
     k = np.asarray(msg.k, dtype=np.float64).reshape(3, 3)
     if not np.any(k):
         raise CameraModelError('camera_info is uncalibrated: K is all zeros')
-    return CameraModel(int(msg.width), int(msg.height), k, np.asarray(msg.d, np.float64),
-                       msg.distortion_model)
+    d = np.asarray(msg.d, np.float64)
+    model = msg.distortion_model
+    if not model and not np.any(d):  # some drivers name no model for an undistorted camera
+        model = 'plumb_bob'
+    return CameraModel(int(msg.width), int(msg.height), k, d, model)
 
 
 def model_to_camera_info(model: CameraModel, stamp: Time, frame_id: str) -> CameraInfo:

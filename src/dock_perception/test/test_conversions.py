@@ -68,6 +68,11 @@ def test_camera_info_round_trip_and_uncalibrated() -> None:
     assert back.distortion_model == 'equidistant'
     with pytest.raises(CameraModelError, match='uncalibrated'):
         camera_info_to_model(CameraInfo(width=640, height=480))
+    unnamed = CameraInfo(width=640, height=480, k=model.k.ravel().tolist())
+    assert camera_info_to_model(unnamed).distortion_model == 'plumb_bob'
+    unnamed.d = [0.1, 0.0, 0.0, 0.0, 0.0]
+    with pytest.raises(CameraModelError, match="unsupported distortion model ''"):
+        camera_info_to_model(unnamed)
 
 
 def test_observation_messages() -> None:

@@ -155,6 +155,20 @@ def test_bad_images_are_warned_and_dropped(rig: Rig, kind: str, warning: str,
     assert rig.spin_until(lambda: bool(observations)) and observations[0].visible
 
 
+def test_mono8_is_accepted_but_never_visible(rig: Rig, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A mono8 frame is read, said to carry no colour, and observed as not visible."""
+    node = _perception(rig)
+    warnings = []
+    monkeypatch.setattr(node, '_warn', warnings.append)
+    observations = rig.listen('dock/observation', DockObservation)
+    rig.spin_until(lambda: node._observation_pub.get_subscription_count() > 0)
+    grey = cv2.cvtColor(synth.render(synth.pose_for(0, 1.0, 0)), cv2.COLOR_BGR2GRAY)
+    msg = Image(height=480, width=640, encoding='mono8', step=640, data=grey.tobytes())
+    _feed(rig, node, msg)
+    assert rig.spin_until(lambda: bool(observations))
+    assert not observations[0].visible and 'no colour' in warnings[0]
+
+
 def test_missing_camera_info_is_warned(rig: Rig, monkeypatch: pytest.MonkeyPatch) -> None:
     """The geometric estimator without camera_info (or an uncalibrated one) publishes nothing."""
     node = _perception(rig)
