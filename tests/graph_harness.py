@@ -85,10 +85,11 @@ class Graph:
 
         self.spin_until(published, timeout_s, f'publishers on {wanted}')
 
-    def subscribe(self, topic: str, msg_type: Any, qos: QoSProfile | int = 10) -> list[Any]:
-        """Subscribe now; return the list that received messages are appended to."""
+    def subscribe(self, topic: str, msg_type: Any, qos: QoSProfile | int = 10,
+                  raw: bool = False) -> list[Any]:
+        """Subscribe now; return the list that received messages (or raw CDR) go to."""
         received: list[Any] = []
-        self.node.create_subscription(msg_type, topic, received.append, qos)
+        self.node.create_subscription(msg_type, topic, received.append, qos, raw=raw)
         return received
 
     def collect(self, topic: str, msg_type: Any, count: int, timeout_s: float = 15.0,

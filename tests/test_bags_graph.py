@@ -95,7 +95,8 @@ def test_images_survive_record_and_replay_byte_identical(graph: Graph,
     graph.wait_for_topics(['camera/image_raw'])
     bag = tmp_path / 'img_bag'
     recorder = graph.start('dock_sim', 'bag_record', params={
-        'topics': "['camera/image_raw']", 'output': str(bag), 'storage': 'sqlite3'})
+        'topics': "['camera/image_raw']", 'output': str(bag), 'storage': 'sqlite3',
+        'compression': 'zstd'})
     graph.spin_until(lambda: 'recording /camera/image_raw' in recorder.log(), 10.0,
                      'the recorder subscribing')
     graph.spin_for(1.0)
@@ -103,7 +104,7 @@ def test_images_survive_record_and_replay_byte_identical(graph: Graph,
     recorded = [m.data for m in read_bag(bag)]
     assert recorded
     graph.processes[0].stop()
-    replayed = graph.subscribe('camera/image_raw', Image, qos=100)
+    replayed = graph.subscribe('camera/image_raw', Image, qos=100, raw=True)
     graph.start('dock_sim', 'bag_replay', params={'bag': str(bag), 'rate': 0.0})
     graph.spin_until(lambda: len(replayed) >= len(recorded), 20.0, 'replayed images')
-    assert [serialize_message(m) for m in replayed] == recorded
+    assert replayed == recorded

@@ -30,6 +30,7 @@ class RecordParams:
     topics: list[str]
     output: str
     storage: str
+    compression: str
     duration_s: float
 
 
@@ -43,12 +44,14 @@ class BagRecorder(Node):
                                        "node's namespace)."),
             'output': ('bag', 'Path of the new bag folder; it must not exist.'),
             'storage': ('mcap', 'Storage plugin: mcap or sqlite3.'),
+            'compression': ('none', 'none, or zstd: each message compressed (message mode).'),
             'duration_s': (0.0, "Stop after this long on the node's clock (0: until Ctrl-C)."),
         }
         for name, (default, description) in describe.items():
             self.declare_parameter(name, default, ParameterDescriptor(description=description))
         self.params = RecordParams(**{n: self.get_parameter(n).value for n in describe})
-        self.writer = BagWriter(self.params.output, self.params.storage)
+        self.writer = BagWriter(self.params.output, self.params.storage,
+                                compression=self.params.compression)
         self._pending = [self.resolve_topic_name(t) for t in self.params.topics]
         self._raw_subscriptions = []
         self._start = self.get_clock().now()

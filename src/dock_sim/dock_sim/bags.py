@@ -13,13 +13,16 @@ from typing import Iterable, Iterator
 
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
 from rosbags.highlevel import AnyReader
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 from rosbags.typesys.store import Typestore
 
-__all__ = ['BagError', 'BagMessage', 'BagWriter', 'read_bag', 'STORAGES', 'typestore']
+__all__ = ['BagError', 'BagMessage', 'BagWriter', 'COMPRESSIONS', 'read_bag', 'STORAGES',
+           'typestore']
 
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+# Per-message zstd, as `ros2 bag record --compression-mode message` writes it.
+COMPRESSIONS = ('none', 'zstd')
 INTERFACE_PACKAGES = ('dock_interfaces',)
 
 
@@ -57,17 +60,21 @@ def typestore(packages: Iterable[str] = INTERFACE_PACKAGES) -> Typestore:
 
 
 class BagWriter:
-    """Write raw CDR messages to a new rosbag2 (MCAP by default)."""
+    """Write raw CDR messages to a new rosbag2 (MCAP by default, optionally zstd-compressed)."""
 
     def __init__(self, path: str | pathlib.Path, storage: str = 'mcap',
-                 store: Typestore | None = None) -> None:
+                 store: Typestore | None = None, compression: str = 'none') -> None:
         if storage not in STORAGES:
             raise BagError(f'unknown storage {storage!r}: use one of {sorted(STORAGES)}')
+        if compression not in COMPRESSIONS:
+            raise BagError(f'unknown compression {compression!r}: use one of {COMPRESSIONS}')
         self.path = pathlib.Path(path)
         if self.path.exists():
             raise BagError(f'{self.path} exists: choose another output or remove it')
         self.store = store or typestore()
         self._writer = Writer(self.path, version=9, storage_plugin=STORAGES[storage])
+        if compression == 'zstd':
+            self._writer.set_compression(CompressionMode.MESSAGE, CompressionFormat.ZSTD)
         self._writer.open()
         self._connections = {}
         self.counts: dict[str, int] = {}
