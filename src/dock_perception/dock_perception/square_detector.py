@@ -75,7 +75,7 @@ class DetectorConfig:
     """Largest |dx/dy| of the left and right edges, undistorted (0: the camera is level)."""
     max_width_over_height: float = 1.3
     """Largest width over height of the undistorted square (1 seen face on)."""
-    max_edge_height_ratio: float = 3.0
+    max_edge_height_ratio: float = 5.0
     """Largest ratio of the left and right edges' heights (perspective), camera known."""
     min_image_side_ratio: float = 0.25
     """Shortest over longest side of the image quadrilateral, camera unknown."""
@@ -295,8 +295,9 @@ class SquareDetector:
         points = space.astype(np.float32)
         perimeter = cv2.arcLength(points, True)
         approx = cv2.approxPolyDP(points, c.approx_epsilon * perimeter, True)
-        if len(approx) == 5:  # a near square's perspective and blur can leave one more
-            approx = cv2.approxPolyDP(points, 1.5 * c.approx_epsilon * perimeter, True)
+        if len(approx) in (3, 5):  # strong perspective can merge a short edge or add a vertex
+            factor = 0.5 if len(approx) == 3 else 1.5
+            approx = cv2.approxPolyDP(points, factor * c.approx_epsilon * perimeter, True)
         if len(approx) != 4 or not cv2.isContourConvex(approx):
             return None
         quad = approx.reshape(4, 2).astype(np.float64)
