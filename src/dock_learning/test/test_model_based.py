@@ -70,3 +70,36 @@ def test_grid_must_match_the_state_dimension() -> None:
     """A 3-D planning grid for a 2-D state is refused."""
     with pytest.raises(ConfigError, match='one entry per state dimension'):
         make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), grid_points=(3, 3, 3))
+
+
+def test_acting_follows_a_bootstrap_model_and_greedy_the_full_one() -> None:
+    """act() uses the model of a resample drawn from the agent's generator; greedy() all data."""
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(3), grid_points=(4, 4),
+                       epsilon=0.0)
+    rng = np.random.default_rng(4)
+    for _ in range(12):
+        s = rng.random(2)
+        a = int(rng.integers(2))
+        s2 = s + [0.0, -0.2]
+        agent.observe(s, a, 5.0 if s2[1] < 0 else -1.0, s2, bool(s2[1] < 0))
+    replay = np.random.default_rng()
+    replay.bit_generator.state = agent.rng.bit_generator.state
+    v0 = agent.v_act
+    agent.end_trial()
+    rows = replay.integers(0, 12, 12)
+    _, q_expected = agent.solve(agent.model(rows), v0)
+    np.testing.assert_array_equal(agent.q_act, q_expected)
+    _, q_full = agent.solve(agent.model(), np.zeros(16))
+    np.testing.assert_allclose(agent.q, q_full, atol=1e-2)
+    obs = np.array([0.3, 0.6])
+    np.testing.assert_array_equal(agent.exploration_scores(obs),
+                                  agent.interpolate(agent.q_act, obs[None])[0])
+
+
+def test_without_bootstrap_acting_and_greedy_share_one_model() -> None:
+    """bootstrap=False: the acting values are the greedy ones."""
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), grid_points=(3, 3),
+                       bootstrap=False)
+    agent.observe(np.array([0.5, 0.5]), 0, -1.0, np.array([0.5, 0.4]), True)
+    agent.end_trial()
+    assert agent.q_act is agent.q
