@@ -139,7 +139,6 @@ def accuracy(scene: Scene, seed: int, renderer_type: type = Renderer) -> dict:
     errors: dict[str, tuple[list, list]] = {k: ([], []) for k in ('geometric', 'paper_linear',
                                                                    'paper_inverse')}
     in_view = detected = partial_seen = partial_frames = 0
-    partial: tuple[list, list] = ([], [])
     times, frames = [], []
     for alpha in ALPHAS_DEG:
         for distance in DISTANCES_M:
@@ -155,10 +154,6 @@ def accuracy(scene: Scene, seed: int, renderer_type: type = Renderer) -> dict:
                     if detection is not None:
                         partial_seen += detection.partial
                         partial_frames += 1
-                        if detection.partial and estimate is not None:
-                            partial[0].append(math.degrees(estimate.alpha_rad - true_alpha))
-                            partial[1].append((estimate.distance_m - true_distance)
-                                              / true_distance)
                     continue
                 in_view += 1
                 if len(frames) < 300:
@@ -176,8 +171,46 @@ def accuracy(scene: Scene, seed: int, renderer_type: type = Renderer) -> dict:
             'out_of_view_detections': partial_frames, 'of_which_partial': partial_seen,
             'calibration': calibration.__dict__,
             'estimators': {k: summary(*v) for k, v in errors.items()},
-            'partial_geometric': summary(*partial) if partial[0] else None,
             'median_ms_all_frames': 1e3 * float(np.median(times)), '_frames': frames}
+
+
+def partial_accuracy(seed: int) -> dict:
+    """Squares cut by the image's side: how many are reported partial, and their errors.
+
+    Poses just past the field's edge (alpha 85..110 deg either side, 0.6..3.0 m) where at
+    least a third of the square's outline is in the picture.
+    """
+    sim = SimCamera()
+    camera = camera_of(sim)
+    renderer = Renderer(sim, Scene(), np.random.default_rng(seed))
+    detector = SquareDetector(camera=camera)
+    geometric = GeometricEstimator(camera, renderer.scene.square_size_m, sim.forward_m)
+    frames = reported = 0
+    alpha_err, dist_err = [], []
+    for alpha in np.concatenate([np.arange(-110, -84, 5), np.arange(85, 111, 5)]):
+        for distance in DISTANCES_M[DISTANCES_M >= 0.6]:
+            for position in (-20, 0, 20):
+                pose = pose_of(alpha, distance, position)
+                points = sim.world_to_optical(pose, renderer.square_outline)
+                px = sim.project(points)
+                seen = ((px[:, 0] >= 0) & (px[:, 0] <= sim.width - 1) & (px[:, 1] >= 0)
+                        & (px[:, 1] <= sim.height - 1)
+                        & (np.degrees(sim.field_angle(points)) <= renderer.scene.max_field_deg))
+                if renderer.square_in_view(pose) or seen.mean() < 1 / 3:
+                    continue
+                frames += 1
+                detection = detector.detect(renderer.render(pose))
+                if detection is None or not detection.partial:
+                    continue
+                estimate = geometric.estimate(detection)
+                if estimate is None:
+                    continue
+                reported += 1
+                true_alpha, true_distance = (float(v) for v in state_of(*pose))
+                alpha_err.append(math.degrees(estimate.alpha_rad - true_alpha))
+                dist_err.append((estimate.distance_m - true_distance) / true_distance)
+    return {'frames': frames, 'reported_partial': reported,
+            'geometric': summary(alpha_err, dist_err) if alpha_err else None}
 
 
 def false_detections(seed: int, count: int = 2000) -> dict:
@@ -255,12 +288,13 @@ def main() -> None:
                 ['renderer', 'width drawn minus model, px', 'height drawn minus model, px'],
                 [[name, o['width_excess_px'], o['height_excess_px']]
                  for name, o in offsets.items()]))
-    cut = runs['noise']
-    print(table('Squares cut by the image border (dock_sim, noise): geometric estimator',
-                ['out-of-view frames with a detection', 'of which partial',
-                 '|alpha err| median deg', 'p95 deg', '|dist err| median %', 'p95 %'],
-                [[cut['out_of_view_detections'], cut['of_which_partial']]
-                 + [cut['partial_geometric'][k] for k in targets]]))
+    cut = partial_accuracy(seed=3)
+    print(table('Squares cut by the image side, a third or more in the picture (dock_sim, '
+                'noise): geometric estimator',
+                ['frames', 'reported partial', '|alpha err| median deg', 'p95 deg',
+                 '|dist err| median %', 'p95 %'],
+                [[cut['frames'], cut['reported_partial']]
+                 + [cut['geometric'][k] if cut['geometric'] else 'n/a' for k in targets]]))
     print(table('Detection and false detections', ['measure', 'value', 'target'], [
         [f'detected / whole square in picture ({labels[label]})',
          f'{run["detected"]}/{run["in_view"]} = {run["detection_rate"]:.4f}', '>= 0.99']
@@ -275,8 +309,8 @@ def main() -> None:
                     ['cv2.aruco.ArucoDetector.detectMarkers (DICT_4X4_50)',
                      *timing['aruco'].values(), ''],
                 ]))
-    path = write('perception', {**runs, 'edge_offsets': offsets, 'false_detections': false,
-                                'speed': timing})
+    path = write('perception', {**runs, 'partial': cut, 'edge_offsets': offsets,
+                                'false_detections': false, 'speed': timing})
     print(f'wrote {path}')
 
 
