@@ -237,7 +237,9 @@ class SquareDetector:
         n = len(outline)
         if (vertices[1] - vertices[0]) % n > (vertices[3] - vertices[0]) % n:
             local, outline, vertices = local[::-1], outline[::-1], n - 1 - vertices
-        points, weights, covered = self._edge_points(roi, mask, filled, x0, y0, local, vertices)
+        small = max(bw, bh) * scale <= c.small_px
+        points, weights, covered = self._edge_points(roi, mask, filled, x0, y0, local, vertices,
+                                                     small)
         points = (points + 0.5) * scale - 0.5
         if self.camera is None:
             corners_px, corners = _intersect_edges(points, weights), None
@@ -250,7 +252,7 @@ class SquareDetector:
             corners_px = self.camera.project(np.column_stack([corners, np.ones(4)]) @ rotation.T)
         if corners_px is None:
             return None
-        if max(bw, bh) * scale <= c.small_px:
+        if small:
             # Small: the orange area, counted by coverage, fills the corners' quadrilateral
             # (a disc's tangent lines meet outside it: pi / 4).
             fill = covered * scale * scale / max(cv2.contourArea(corners_px.astype(np.float32)),
@@ -317,21 +319,23 @@ class SquareDetector:
         return np.argmin(distances, axis=0)
 
     def _edge_points(self, roi: np.ndarray, mask: np.ndarray, filled: np.ndarray, x0: int,
-                     y0: int, outline: np.ndarray, vertices: np.ndarray
+                     y0: int, outline: np.ndarray, vertices: np.ndarray, count_area: bool
                      ) -> tuple[np.ndarray, np.ndarray, float]:
         """Return sub-pixel edge points, their weights, and the area counted by coverage.
 
         Points are 4 edges (TL-TR, TR-BR, BR-BL, BL-TL) x points_per_edge, in the source's
         pixels. A profile without a crossing weighs 0; an edge with fewer than two crossings
-        falls back to its outline points.
+        falls back to its outline points. The area is NaN unless count_area.
         """
         c = self.config
         score = roi[:, :, 2].astype(np.float32) - roi[:, :, 0].astype(np.float32)
         high = cv2.mean(score, cv2.erode(mask, _KERNEL, iterations=2))[0]
         around = cv2.dilate(mask, _KERNEL, iterations=2)
         low = cv2.mean(score, cv2.bitwise_not(around))[0]
-        coverage = np.clip((score - low) / max(high - low, 1e-6), 0, 1)
-        covered = float(coverage[cv2.dilate(filled, _KERNEL, iterations=2) > 0].sum())
+        covered = math.nan
+        if count_area:
+            coverage = np.clip((score - low) / max(high - low, 1e-6), 0, 1)
+            covered = float(coverage[cv2.dilate(filled, _KERNEL, iterations=2) > 0].sum())
         steps = np.arange(-c.profile_half_px, c.profile_half_px + 0.25, 0.5, dtype=np.float32)
         n = len(outline)
         lengths = (vertices[_NEXT] - vertices) % n
