@@ -59,6 +59,8 @@ class TrialConfig:
     """Turn rate of a search step, in place."""
     obs_timeout_s: float = 0.5
     """Stop, and interrupt the trial, when the newest observation is older than this."""
+    restart_delay_s: float = 0.5
+    """After a trial ends, wait this long (for the robot to be reset) before the next starts."""
     lost_limit: int = 2
     """Decisions in a row without the square that end a trial as having left the state space."""
     max_steps: int = 60
@@ -254,7 +256,7 @@ class OnlineTrials:
                 return self._end(t, Outcome.TIMED_OUT, None, obs, terminated=False)
             self._act(obs)
             return events
-        if not fresh or self._obs[0] <= self._ended_t:
+        if not fresh or self._obs[0] <= self._ended_t + c.restart_delay_s:
             self._phase, self._command = _Phase.WAITING, (0.0, 0.0)
             return events
         _, visible, alpha, distance = self._obs
