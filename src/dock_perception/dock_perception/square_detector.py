@@ -12,8 +12,9 @@ The pipeline (Section V.B of the paper detects "an orange square"; these are the
    outline is first undistorted into a view frame turned towards it, so a square's edges are
    straight even through a fisheye and even 90 degrees off the axis: four vertices, its area
    that of their quadrilateral; after step 4, its left and right edges vertical (the camera is
-   level), and not much wider than tall. Without a camera model looser image-space checks
-   apply. Discs fail the vertex count and the fill, bars the width or the verticality.
+   level), not much wider than tall, and a small one filling its corners' quadrilateral.
+   Without a camera model looser image-space checks apply. Discs fail the vertex count and
+   the fills, bars the width or the verticality.
 3. A square touching the image border is reported as partial, without corners, if what is
    seen of it is a convex quadrilateral (undistorted) between a quarter and 1.2 times as wide
    as it is tall, with one of the square's vertical edges: a piece of a square, not of a bar
