@@ -61,7 +61,7 @@ class DetectorConfig:
     max_candidates: int = 6
     """At most this many colour blobs are examined per frame, largest first."""
     min_area_px: float = 30.0
-    """Smallest outline area in full-resolution pixels (a square at 3 m covers about 180)."""
+    """Smallest outline area in full-resolution pixels (a square at 3 m covers about 150)."""
     min_colour_fill: float = 0.9
     """Fraction of the pixels inside the outline that must be orange."""
     min_solidity: float = 0.9
@@ -159,7 +159,6 @@ class SquareDetector:
         """Return the largest blob that passes every check, or None."""
         check_frame(image)
         c = self.config
-        height, width = image.shape[:2]
         s = c.search_downscale
         levels = {1: image}  # the frame shrunk by 2, 4, ... by area averaging, 2 x 2 at a time
         while max(levels) < max(s, c.downscale):
@@ -255,7 +254,7 @@ class SquareDetector:
             return None
         if small:
             # Small: the orange area, counted by coverage, fills the corners' quadrilateral
-            # (a disc's tangent lines meet outside it: pi / 4).
+            # (lines fitted to a disc's four arcs meet outside it: 0.88 of it is filled).
             fill = covered * scale * scale / max(cv2.contourArea(corners_px.astype(np.float32)),
                                                  1e-9)
             if not c.coverage_fill_range[0] <= fill <= c.coverage_fill_range[1]:
