@@ -1,10 +1,10 @@
 image_width: 640
 image_height: 480
-camera_name: dock_sim_fisheye
+camera_name: dock_sim
 camera_matrix:
   rows: 3
   cols: 3
-  data: [204.0, 0.0, 319.5, 0.0, 204.0, 239.5, 0.0, 0.0, 1.0]
+  data: [180.0, 0.0, 319.5, 0.0, 180.0, 239.5, 0.0, 0.0, 1.0]
 distortion_model: equidistant
 distortion_coefficients:
   rows: 1
@@ -17,4 +17,4 @@ rectification_matrix:
 projection_matrix:
   rows: 3
   cols: 4
-  data: [204.0, 0.0, 319.5, 0.0, 0.0, 204.0, 239.5, 0.0, 0.0, 0.0, 1.0, 0.0]
+  data: [180.0, 0.0, 319.5, 0.0, 0.0, 180.0, 239.5, 0.0, 0.0, 0.0, 1.0, 0.0]
