@@ -117,6 +117,13 @@ def test_malformed_camera_info_yaml_is_refused(text: str, match: str) -> None:
         load_camera_info_yaml(text)
 
 
+def test_the_shipped_camera_file_is_dock_sims_fisheye() -> None:
+    """config/camera_info_sim.yaml reads as the simulator's 180 px/rad equidistant camera."""
+    path = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'camera_info_sim.yaml'
+    name, camera = read_camera_info_yaml(path)
+    assert (name, camera.distortion_model, camera.k[0, 0]) == ('dock_sim', 'equidistant', 180.0)
+
+
 def test_camera_info_url_forms(tmp_path: pathlib.Path) -> None:
     """file:// URLs and plain paths name files; other schemes are refused clearly."""
     assert path_of_url('file:///tmp/a%20b.yaml') == pathlib.Path('/tmp/a b.yaml')
