@@ -6,7 +6,8 @@ distractors on the wall (an orange disc, an orange bar, a blue square), a room b
 background is ray-cast at a quarter of the resolution and scaled up (it only has to look
 plausible); the square and the distractors are drawn at full resolution as polygons whose
 outlines are projected through the camera model point by point, since straight edges curve
-under a fisheye. Then lighting, blur and sensor noise.
+under a fisheye, and painted by their exact pixel coverage. Then lighting, blur and sensor
+noise.
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ class Scene:
     """Height of the wall the square hangs on."""
     square_bgr: tuple[int, int, int] = (0, 120, 255)
     """Colour of the square under unit lighting."""
+    square: bool = True
+    """Draw the orange square (off: frames with only distractors, to count false detections)."""
     distractors: bool = False
     """Add orange and square-shaped objects that are not the dock."""
     lighting: tuple[float, float] = (0.75, 1.2)
@@ -51,6 +54,7 @@ _FLOOR_BGR = (np.array([70, 100, 140], dtype=np.float32), np.array([90, 125, 165
                                                                    dtype=np.float32))
 _ROOM_BGR = np.array([120, 118, 115], dtype=np.float32)
 _NOISE_BANKS = 6
+_SUPERSAMPLE = 8
 
 
 def _square_outline(center_y: float, center_z: float, width: float, height: float,
@@ -135,7 +139,8 @@ class Renderer:
         s = self.scene
         gain = self.rng.uniform(*s.lighting)
         image = self._background(pose, gain)
-        for outline, bgr in self._distractors + [(self.square_outline, s.square_bgr)]:
+        square = [(self.square_outline, s.square_bgr)] if s.square else []
+        for outline, bgr in self._distractors + square:
             self._draw(image, pose, outline, bgr, gain)
         if s.blur_sigma > 0:
             image = cv2.GaussianBlur(image, (0, 0), s.blur_sigma)
@@ -172,6 +177,12 @@ class Renderer:
 
     def _draw(self, image: np.ndarray, pose: np.ndarray, outline: np.ndarray,
               bgr: tuple[int, int, int], gain: float) -> None:
+        """Paint a wall polygon by its exact pixel coverage.
+
+        cv2.fillPoly's anti-aliasing puts edges up to 0.7 px outside the polygon, which at 3 m
+        (a 12 px square) is a 10% error in the size a camera would measure; filling a patch
+        supersampled 8 x 8 and averaging it down puts edges within about 0.06 px.
+        """
         cam = self.camera
         if pose[0] + cam.forward_m * math.cos(pose[2]) <= 0:
             return
@@ -181,8 +192,19 @@ class Renderer:
             if pts is None:
                 return
         px = cam.project(pts)
-        colour = tuple(int(min(255, c * gain)) for c in bgr)
-        cv2.fillPoly(image, [np.round(px * 16).astype(np.int32)], colour, cv2.LINE_AA, shift=4)
+        x0, y0 = np.maximum(np.floor(px.min(axis=0)).astype(int) - 1, 0)
+        x1 = min(int(np.ceil(px[:, 0].max())) + 2, cam.width)
+        y1 = min(int(np.ceil(px[:, 1].max())) + 2, cam.height)
+        if x1 <= x0 or y1 <= y0:
+            return
+        patch = np.zeros(((y1 - y0) * _SUPERSAMPLE, (x1 - x0) * _SUPERSAMPLE), np.uint8)
+        fine = ((px - (x0, y0) + 0.5) * _SUPERSAMPLE - 0.5) * 256
+        cv2.fillPoly(patch, [np.round(fine).astype(np.int32)], 255, cv2.LINE_8, shift=8)
+        cover = cv2.resize(patch, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA)
+        cover = cover[..., None].astype(np.float32) / 255
+        colour = np.array([min(255.0, c * gain) for c in bgr], np.float32)
+        region = image[y0:y1, x0:x1]
+        region[:] = np.clip(region * (1 - cover) + colour * cover, 0, 255).astype(np.uint8)
 
     def _clip_to_field(self, pts: np.ndarray) -> np.ndarray | None:
         """Keep the part of an outline inside the lens's field (approximately, by points)."""

@@ -131,6 +131,23 @@ class WorldConfig:
         """Upper bounds of (alpha_rad, distance_m)."""
         return np.array([math.radians(self.alpha_limit_deg), self.distance_limit_m])
 
+    def reward_model(self, next_obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Table IV's reward and termination for arriving at states (n, 2): (reward, terminated).
+
+        The task is the designer's, known before any learning: a model-based learner may use
+        it and learn only the dynamics. Arrival at or below the goal distance ends the trial,
+        docked if |alpha| is within the goal; beyond the state space's bounds it ends failed.
+        """
+        alpha, distance = np.asarray(next_obs, dtype=float).reshape(-1, 2).T
+        arrived = distance <= self.goal_distance_m
+        docked = arrived & (np.abs(alpha) <= math.radians(self.goal_alpha_deg))
+        outside = (np.abs(alpha) > math.radians(self.alpha_limit_deg)) | (
+            distance > self.distance_limit_m)
+        terminated = arrived | outside
+        reward = np.where(docked, self.goal_reward,
+                          np.where(terminated, self.fail_reward, self.step_reward))
+        return reward, terminated
+
 
 def state_of(x: np.ndarray, y: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Return (alpha, distance) of robots at poses (x, y, theta) for the square at the origin."""
@@ -341,6 +358,7 @@ class DockEnv:
         self.n_actions = 2
         self.observation_low = self.config.observation_low
         self.observation_high = self.config.observation_high
+        self.reward_model = self.config.reward_model
         self._pose = (0.0, 0.0, 0.0)
         self._state = (0.0, 0.0)
         self._obs = np.zeros(2)

@@ -132,3 +132,41 @@ def test_camera_info_names_the_model() -> None:
     assert len(info['d']) == 4
     assert info['k'] == [180.0, 0.0, 319.5, 0.0, 180.0, 239.5, 0.0, 0.0, 1.0]
     assert info['p'][3] == 0.0 and info['p'][0] == 180.0
+
+
+@pytest.mark.parametrize('distance', [1.0, 2.5])
+def test_square_size_is_painted_to_a_tenth_of_a_pixel(distance: float) -> None:
+    """The painted width and height of the square equal the projected ones within 0.2 px.
+
+    Coverage is sampled 8 x 8 per pixel, so each edge is placed to 1/8 px; anti-aliased
+    fillPoly, which the renderer used before, painted the square 1.3 px too wide.
+    """
+    renderer = Renderer(scene=CLEAN)
+    pose = pose_seeing(0.0, distance)
+    score = renderer.render(pose).astype(float)
+    score = score[..., 2] - score[..., 0]
+    cam, half, z = renderer.camera, renderer.scene.square_size_m / 2, \
+        renderer.scene.square_height_m
+    left, right, top, bottom = cam.project(cam.world_to_optical(pose, np.array(
+        [[0, -half, z], [0, half, z], [0, 0, z + half], [0, 0, z - half]])))
+    row, col = round(cam.cy), round(cam.cx)
+    wall = np.median(score[row, int(left[0]) - 12:int(left[0]) - 4])
+    orange = score[row, col]
+
+    def covered(line: np.ndarray, start: float, stop: float) -> float:
+        return float(np.clip((line[int(start) - 4:int(stop) + 5] - wall) / (orange - wall),
+                             0, 1).sum())
+
+    assert covered(score[row], left[0], right[0]) == pytest.approx(right[0] - left[0], abs=0.2)
+    assert covered(score[:, col], top[1], bottom[1]) == pytest.approx(bottom[1] - top[1],
+                                                                       abs=0.2)
+
+
+def test_scene_without_the_square_draws_only_distractors() -> None:
+    """square=False leaves the dock out and keeps the distractors."""
+    pose = pose_seeing(0.0, 1.5)
+    scene = Scene(noise_std=0.0, lighting=(1.0, 1.0), distractors=True, square=False)
+    image = Renderer(scene=scene).render(pose)
+    centre = Renderer(scene=CLEAN).corners_px(pose).mean(axis=0).round().astype(int)
+    assert tuple(image[centre[1], centre[0]]) != (0, 120, 255)
+    assert cv2.countNonZero(cv2.inRange(image, (0, 100, 200), (40, 140, 255))) > 50

@@ -277,3 +277,21 @@ def test_bad_actions_are_refused() -> None:
         batch.step(np.array([0, 1, 5]))
     with pytest.raises(ValueError, match='shape'):
         batch.step(np.array([0, 1]))
+
+
+def test_reward_model_agrees_with_the_steps_taken() -> None:
+    """The env's declared reward model gives the reward and ending of every simulated step."""
+    env = make_env(seed=0)
+    rng = np.random.default_rng(1)
+    checked = 0
+    for _ in range(200):
+        env.reset()
+        done = False
+        while not done:
+            _, reward, terminated, truncated, info = env.step(int(rng.integers(2)))
+            model_reward, model_terminated = env.reward_model(info['state'][None])
+            assert model_terminated[0] == terminated
+            assert model_reward[0] == reward
+            checked += 1
+            done = terminated or truncated
+    assert checked > 1000
