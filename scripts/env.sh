@@ -1,7 +1,8 @@
 # Source this file in bash for a shell where every executable of the project runs:
 #   source scripts/env.sh
-# It puts the venv first on PATH, overlays the colcon workspace in install/, and keeps DDS
-# discovery on this machine. It works under `set -u` and from any directory.
+# It puts the venv first on PATH, overlays the colcon workspace in install/, keeps DDS
+# discovery on this machine and gives Fast DDS the project's transport settings. It works
+# under `set -u` and from any directory.
 
 _dock_root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 if [ ! -f "$_dock_root/install/setup.bash" ]; then
@@ -20,6 +21,8 @@ case ":${AMENT_PREFIX_PATH:-}:" in
   *) export AMENT_PREFIX_PATH=$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH} ;;
 esac
 export ROS_AUTOMATIC_DISCOVERY_RANGE=${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}
+# Whole camera images through shared memory, not UDP fragments (see config/fastdds.xml).
+export FASTRTPS_DEFAULT_PROFILES_FILE=${FASTRTPS_DEFAULT_PROFILES_FILE:-$_dock_root/config/fastdds.xml}
 # colcon's setup script reads unset variables: relax `set -u` around it, then restore it.
 case $- in
   *u*) _dock_nounset=1; set +u ;;

@@ -22,12 +22,14 @@ def test_env_sh_works_under_set_u() -> None:
     """`source scripts/env.sh` under `set -euo pipefail` gives ROS, the messages, localhost DDS."""
     script = ('set -euo pipefail; source scripts/env.sh; source scripts/env.sh; '
               'python -c "import rclpy, dock_interfaces.msg"; '
-              'echo "$ROS_AUTOMATIC_DISCOVERY_RANGE"; echo "$PATH"')
+              'echo "$FASTRTPS_DEFAULT_PROFILES_FILE"; echo "$ROS_AUTOMATIC_DISCOVERY_RANGE"; '
+              'echo "$PATH"')
     env = {'PATH': '/usr/bin:/bin', 'HOME': os.environ.get('HOME', '/root')}
     result = subprocess.run(['bash', '-c', script], cwd=ROOT, env=env, capture_output=True,
                             text=True)
     assert result.returncode == 0, result.stderr
-    discovery, path = result.stdout.split()[-2:]
+    profiles, discovery, path = result.stdout.split()[-3:]
+    assert pathlib.Path(profiles) == ROOT / 'config' / 'fastdds.xml'
     assert discovery == 'LOCALHOST'
     assert path.split(':').count(str(ROOT / '.venv' / 'bin')) == 1
 
