@@ -33,42 +33,6 @@ DISTANCES_M = np.round(np.arange(0.2, 3.01, 0.2), 2)
 POSITIONS_DEG = (-40, -20, 0, 20, 40)
 
 
-class CoverageRenderer(Renderer):
-    """dock_sim's renderer with polygons drawn by their exact pixel coverage.
-
-    dock_sim draws with cv2.fillPoly(LINE_AA), which puts edges up to 0.7 px outside where the
-    camera model projects them; this draws each polygon in a patch supersampled 8 x 8 and
-    averages it down, so edges land within ~0.06 px. It shows what the estimator does when the
-    image is where the model says; the difference to dock_sim's own renders is the renderer's.
-    """
-
-    def _draw(self, image: np.ndarray, pose: np.ndarray, outline: np.ndarray,
-              bgr: tuple[int, int, int], gain: float) -> None:
-        cam = self.camera
-        if pose[0] + cam.forward_m * math.cos(pose[2]) <= 0:
-            return
-        pts = cam.world_to_optical(pose, outline)
-        if np.degrees(cam.field_angle(pts)).max() > self.scene.max_field_deg:
-            pts = self._clip_to_field(pts)
-            if pts is None:
-                return
-        px = cam.project(pts)
-        x0, y0 = np.maximum(np.floor(px.min(axis=0)).astype(int) - 1, 0)
-        x1 = min(int(np.ceil(px[:, 0].max())) + 2, cam.width)
-        y1 = min(int(np.ceil(px[:, 1].max())) + 2, cam.height)
-        if x1 <= x0 or y1 <= y0:
-            return
-        f = 8
-        patch = np.zeros(((y1 - y0) * f, (x1 - x0) * f), np.uint8)
-        fine = ((px - (x0, y0) + 0.5) * f - 0.5) * 256
-        cv2.fillPoly(patch, [np.round(fine).astype(np.int32)], 255, cv2.LINE_8, shift=8)
-        cover = cv2.resize(patch, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA)
-        cover = cover[..., None].astype(np.float32) / 255
-        colour = np.array([min(255.0, c * gain) for c in bgr], np.float32)
-        region = image[y0:y1, x0:x1]
-        region[:] = np.clip(region * (1 - cover) + colour * cover, 0, 255).astype(np.uint8)
-
-
 def edge_offsets(renderer: Renderer) -> dict[str, float]:
     """How far outside the model's outline the renderer draws the square's edges, pixels.
 
@@ -127,11 +91,11 @@ def summary(alpha_err_deg: list[float], dist_err: list[float]) -> dict[str, floa
             'distance_p95_pct': float(np.percentile(d, 95))}
 
 
-def accuracy(scene: Scene, seed: int, renderer_type: type = Renderer) -> dict:
+def accuracy(scene: Scene, seed: int) -> dict:
     """Run the grid; return detection counts and per-estimator error summaries."""
     sim = SimCamera()
     camera = camera_of(sim)
-    renderer = renderer_type(sim, scene, np.random.default_rng(seed))
+    renderer = Renderer(sim, scene, np.random.default_rng(seed))
     detector = SquareDetector(camera=camera)
     geometric = GeometricEstimator(camera, scene.square_size_m, sim.forward_m)
     calibration = calibrate_paper(renderer, camera)
@@ -216,8 +180,7 @@ def partial_accuracy(seed: int) -> dict:
 def false_detections(seed: int, count: int = 2000) -> dict:
     """Detections on frames with the distractors and without the square."""
     sim = SimCamera()
-    renderer = Renderer(sim, Scene(distractors=True, square_height_m=50.0),
-                        np.random.default_rng(seed))
+    renderer = Renderer(sim, Scene(distractors=True, square=False), np.random.default_rng(seed))
     detector = SquareDetector(camera=camera_of(sim))
     rng = np.random.default_rng(seed + 1)
     false = 0
@@ -261,21 +224,18 @@ def speed(frames: list[np.ndarray]) -> dict:
 def main() -> None:
     cv2.setNumThreads(1)
     runs = {'noise': accuracy(Scene(), seed=0),
-            'noise_blur_distractors': accuracy(Scene(distractors=True, blur_sigma=1.0), seed=1),
-            'noise_exact_edges': accuracy(Scene(), seed=0, renderer_type=CoverageRenderer)}
+            'noise_blur_distractors': accuracy(Scene(distractors=True, blur_sigma=1.0), seed=1)}
     frames = runs['noise'].pop('_frames')
     for run in runs.values():
         run.pop('_frames', None)
     false = false_detections(seed=2)
     timing = speed(frames)
     quiet = Scene(noise_std=0.0, lighting=(1.0, 1.0))
-    offsets = {name: edge_offsets(kind(SimCamera(), quiet, np.random.default_rng(0)))
-               for name, kind in (('dock_sim', Renderer), ('exact_edges', CoverageRenderer))}
+    offsets = {'dock_sim': edge_offsets(Renderer(SimCamera(), quiet, np.random.default_rng(0)))}
     targets = {'alpha_median_deg': '<= 0.5', 'alpha_p95_deg': '<= 1.5',
                'distance_median_pct': '<= 2', 'distance_p95_pct': '<= 5'}
     labels = {'noise': 'dock_sim, noise', 'noise_blur_distractors':
-              'dock_sim, noise, blur 1 px, distractors',
-              'noise_exact_edges': 'exact-coverage edges, noise'}
+              'dock_sim, noise, blur 1 px, distractors'}
     rows = [[labels[label], name] + [s[k] for k in targets]
             for label, run in runs.items() for name, s in run['estimators'].items()]
     noisy = runs['noise']
@@ -284,7 +244,7 @@ def main() -> None:
                 ['renderer, scene', 'estimator', '|alpha err| median deg', 'p95 deg',
                  '|dist err| median %', 'p95 %'],
                 rows + [['target', 'geometric'] + list(targets.values())]))
-    print(table('Where the renderers draw the square (straight ahead at 1 m, no noise)',
+    print(table('Where the renderer paints the square (straight ahead at 1 m, no noise)',
                 ['renderer', 'width drawn minus model, px', 'height drawn minus model, px'],
                 [[name, o['width_excess_px'], o['height_excess_px']]
                  for name, o in offsets.items()]))

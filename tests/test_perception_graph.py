@@ -16,11 +16,9 @@ from dock_sim.render import Renderer, Scene
 from dock_sim.world import state_of
 from graph_harness import Graph
 
-# dock_sim's renderer draws the square 1.3 px wider than its camera model projects it
-# (docs/perception.md), which alone makes distances up to ~10 % short at 3 m; on frames drawn
-# where the model says, the targets (median 2 %, p95 5 %) hold. Tighten these when it is fixed.
-DISTANCE_MEDIAN_TOLERANCE = 0.10
-DISTANCE_TOLERANCE = 0.15
+# The accuracy targets of docs/perception.md: median 2 %, and 5 % for the worst of a few frames.
+DISTANCE_MEDIAN_TOLERANCE = 0.02
+DISTANCE_TOLERANCE = 0.05
 
 
 def _stamp(msg: DockObservation) -> tuple[int, int]:
