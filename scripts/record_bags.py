@@ -41,6 +41,7 @@ class Controller:
         self.obs: DockObservation | None = None
         self.started = None
         self.lost_at = None
+        self.active = False
         self.done = False
         node.create_subscription(DockObservation, 'dock/observation', self._on_obs, 10)
         node.create_timer(0.1, self._on_timer)
@@ -57,7 +58,7 @@ class Controller:
         self.obs = msg
 
     def _on_timer(self) -> None:
-        if self.done or self.obs is None:
+        if self.done or not self.active or self.obs is None:
             return
         now = self._now()
         if self.started is None:
@@ -108,11 +109,13 @@ def record(scenario: str, out: pathlib.Path, seed: int, log_dir: pathlib.Path) -
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     try:
-        deadline = time.monotonic() + 15.0
-        while time.monotonic() < deadline and 'recording /dock/observation' not in \
-                processes[2].log():
-            executor.spin_once(timeout_sec=0.1)
         controller = Controller(node, scenario)
+        deadline = time.monotonic() + 15.0
+        while time.monotonic() < deadline and not all(
+                f'recording {t}' in processes[2].log()
+                for t in ('/dock/observation', '/dock/trial', '/cmd_vel')):
+            executor.spin_once(timeout_sec=0.1)
+        controller.active = True
         deadline = time.monotonic() + 60.0
         while not controller.done and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)

@@ -3,15 +3,15 @@ rosbag2_bagfile_information:
   compression_mode: message
   custom_data: null
   duration:
-    nanoseconds: 25050000000
+    nanoseconds: 25600000000
   files:
   - duration:
-      nanoseconds: 25050000000
-    message_count: 1180
+      nanoseconds: 25600000000
+    message_count: 1248
     path: docking_trial.mcap
     starting_time:
       nanoseconds_since_epoch: 300000000
-  message_count: 1180
+  message_count: 1248
   relative_file_paths:
   - docking_trial.mcap
   ros_distro: rosbags
@@ -19,7 +19,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 300000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 125
+  - message_count: 128
     topic_metadata:
       name: /camera/image_raw
       offered_qos_profiles: []
@@ -27,7 +27,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/Image
       type_description_hash: 
         RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
-  - message_count: 125
+  - message_count: 128
     topic_metadata:
       name: /camera/camera_info
       offered_qos_profiles: []
@@ -35,7 +35,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/CameraInfo
       type_description_hash: 
         RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
-  - message_count: 125
+  - message_count: 128
     topic_metadata:
       name: /sim/ground_truth
       offered_qos_profiles: []
@@ -43,7 +43,7 @@ rosbag2_bagfile_information:
       type: dock_interfaces/msg/DockObservation
       type_description_hash: 
         RIHS01_c88d68ca4fe6221d04c2093e85f01c71011a7d0916acfb56acfcd67204bbea41
-  - message_count: 84
+  - message_count: 128
     topic_metadata:
       name: /dock/observation
       offered_qos_profiles: []
@@ -51,7 +51,7 @@ rosbag2_bagfile_information:
       type: dock_interfaces/msg/DockObservation
       type_description_hash: 
         RIHS01_c88d68ca4fe6221d04c2093e85f01c71011a7d0916acfb56acfcd67204bbea41
-  - message_count: 217
+  - message_count: 221
     topic_metadata:
       name: /cmd_vel
       offered_qos_profiles: []
@@ -67,7 +67,7 @@ rosbag2_bagfile_information:
       type: dock_interfaces/msg/TrialEvent
       type_description_hash: 
         RIHS01_691a54cf266f59cb4e37bfd877c3fa829736c74622ae315d5d2cf853567fdfcb
-  - message_count: 502
+  - message_count: 513
     topic_metadata:
       name: /clock
       offered_qos_profiles: []
