@@ -1,9 +1,11 @@
 """learner_node: learn to dock online from dock/observation, and drive with cmd_vel.
 
 Every control period (on the ROS clock, so use_sim_time and bag replay work) it makes one
-decision, turn left or right while driving forward, with the configured learner; it sends the
-current command at `cmd_rate_hz` so a driver's watchdog never starves, and stops within
-`obs_timeout_s` when observations stop arriving. Trial starts and ends go out on dock/trial.
+decision, turn left or right while driving forward, with the configured learner: on the first
+observation after the period begins, so the command follows the freshest image at once (a
+stamped command carries that image's stamp). It sends the current command at `cmd_rate_hz` so
+a driver's watchdog never starves, and stops within `obs_timeout_s` when observations stop
+arriving. Trial starts and ends go out on dock/trial.
 With a `checkpoint_dir`, every sample, the agent and the trial log are saved as they happen and
 a restart on the same folder resumes (see dock_learning.online).
 """
@@ -79,6 +81,8 @@ class LearnerNode(Node):
                                               10)
         self._trial_pub = self.create_publisher(TrialEventMsg, 'dock/trial', 10)
         self.create_subscription(DockObservation, 'dock/observation', self._on_observation, 10)
+        self._decision_due = False
+        self._decision_stamp = None
         self.create_timer(config.control_period_s, self._on_decision)
         self.create_timer(1.0 / p.cmd_rate_hz, self._on_command)
         self.get_logger().info(
@@ -91,10 +95,18 @@ class LearnerNode(Node):
 
     def _on_observation(self, msg: DockObservation) -> None:
         t = Time.from_msg(msg.header.stamp).nanoseconds * 1e-9
-        self._publish(self.trials.observe(t, msg.visible, msg.alpha, msg.distance))
+        events = self.trials.observe(t, msg.visible, msg.alpha, msg.distance)
+        if self._decision_due:
+            self._decision_due = False
+            self._decision_stamp = msg.header.stamp
+            events += self.trials.decide(t)
+            self._publish(events)
+            self._on_command()
+        else:
+            self._publish(events)
 
     def _on_decision(self) -> None:
-        self._publish(self.trials.decide(self._now_s()))
+        self._decision_due = True
 
     def _on_command(self) -> None:
         (speed, turn_rate), events = self.trials.command(self._now_s())
@@ -106,7 +118,7 @@ class LearnerNode(Node):
         twist.linear.x, twist.angular.z = speed, turn_rate
         if self.params.stamped:
             msg = TwistStamped(twist=twist)
-            msg.header.stamp = self.get_clock().now().to_msg()
+            msg.header.stamp = self._decision_stamp or self.get_clock().now().to_msg()
             msg.header.frame_id = self.params.base_frame_id
             self._cmd_pub.publish(msg)
         else:
