@@ -23,6 +23,7 @@ setup(
         'console_scripts': [
             'experiment = dock_learning.experiment:main',
             'learner_node = dock_learning.learner_node:main',
+            'bag_learn = dock_learning.bag_transitions:main',
         ],
     },
 )
