@@ -16,6 +16,7 @@ import ast
 import dataclasses
 import inspect
 import math
+import time
 
 import numpy as np
 import rclpy
@@ -37,6 +38,9 @@ _NODE_PARAMS = {
     'cmd_rate_hz': (10.0, 'How often the current command is sent (ROS clock).'),
     'stamped': (False, 'Publish cmd_vel as geometry_msgs/TwistStamped instead of Twist.'),
     'base_frame_id': ('base_link', 'frame_id of stamped commands and trial events.'),
+    'max_decision_age_s': (0.1, 'Decide only on an observation published at most this long ago '
+                                '(wall clock): after a long policy update, queued ones are '
+                                'skipped.'),
 }
 
 
@@ -50,6 +54,7 @@ class LearnerParams:
     cmd_rate_hz: float
     stamped: bool
     base_frame_id: str
+    max_decision_age_s: float
 
 
 class LearnerNode(Node):
@@ -93,10 +98,11 @@ class LearnerNode(Node):
     def _now_s(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _on_observation(self, msg: DockObservation) -> None:
+    def _on_observation(self, msg: DockObservation, info: dict) -> None:
         t = Time.from_msg(msg.header.stamp).nanoseconds * 1e-9
         events = self.trials.observe(t, msg.visible, msg.alpha, msg.distance)
-        if self._decision_due:
+        published_ago_s = (time.time_ns() - info['source_timestamp']) * 1e-9
+        if self._decision_due and published_ago_s <= self.params.max_decision_age_s:
             self._decision_due = False
             self._decision_stamp = msg.header.stamp
             events += self.trials.decide(t)

@@ -1,0 +1,102 @@
+"""Benchmark the graph's end-to-end latency: from a camera image to the cmd_vel it causes.
+
+sim_node (real time, camera at 30 Hz), perception_node and learner_node (LSPI+, stamped
+commands, a decision every 0.1 s so that many are measured) run as separate processes. A probe
+takes the images too and notes when each arrives; learner_node stamps each new command with
+the stamp of the image it decided on, so the latency of a decision is the command's arrival
+minus that image's arrival, both on this machine's monotonic clock: perception, learning and
+two DDS hops. Prints a table, writes results/bench/latency.json.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import sys
+import tempfile
+import time
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import TwistStamped
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image
+
+from benchlib import table, write
+from dock_sim.bringup import executable, graph_env, next_domain_id, Process, ros_args
+
+DURATION_S = 40.0
+
+
+def main() -> int:
+    domain = next_domain_id()
+    env = graph_env(domain)
+    logs = pathlib.Path(tempfile.mkdtemp(prefix='bench_latency_'))
+    sim_time = {'use_sim_time': True}
+    specs = [
+        ('dock_sim', 'sim_node', {'camera_rate_hz': 30.0, 'seed': 1}),
+        ('dock_perception', 'perception_node', sim_time),
+        ('dock_learning', 'learner_node', {**sim_time, 'stamped': True,
+                                           'control_period_s': 0.1, 'eval_every': 0}),
+    ]
+    processes = [Process(exe, [str(executable(pkg, exe)), *ros_args(params)], env,
+                         logs / f'{exe}.log') for pkg, exe, params in specs]
+    context = Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = Node('latency_probe', context=context)
+    arrivals: dict[tuple[int, int], float] = {}
+    latencies: list[float] = []
+    seen: set[tuple[int, int]] = set()
+
+    def on_image(msg: Image) -> None:
+        arrivals[(msg.header.stamp.sec, msg.header.stamp.nanosec)] = time.monotonic()
+
+    def on_cmd(msg: TwistStamped) -> None:
+        key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        if key in seen or key not in arrivals:
+            return
+        seen.add(key)
+        latencies.append(time.monotonic() - arrivals[key])
+
+    node.create_subscription(Image, 'camera/image_raw', on_image, qos_profile_sensor_data)
+    node.create_subscription(TwistStamped, 'cmd_vel', on_cmd, 100)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        warmup = time.monotonic() + 5.0
+        while time.monotonic() < warmup:
+            executor.spin_once(timeout_sec=0.05)
+        latencies.clear()
+        end = time.monotonic() + DURATION_S
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        for process in reversed(processes):
+            process.stop()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    if len(latencies) < 50:
+        print(f'bench_latency: only {len(latencies)} decisions measured; logs in {logs}',
+              file=sys.stderr)
+        return 1
+    ms = 1e3 * np.array(latencies)
+    results = {'decisions': len(ms), 'median_ms': float(np.median(ms)),
+               'p95_ms': float(np.percentile(ms, 95)), 'p99_ms': float(np.percentile(ms, 99)),
+               'max_ms': float(ms.max())}
+    print(table(f'Image to cmd_vel across sim_node -> perception_node -> learner_node '
+                f'(30 Hz camera, {len(ms)} decisions in {DURATION_S:.0f} s)',
+                ['measure', 'ms', 'target'], [
+                    ['median', results['median_ms'], ''],
+                    ['p95', results['p95_ms'], ''],
+                    ['p99', results['p99_ms'], '<= 30'],
+                    ['max', results['max_ms'], ''],
+                ]))
+    print(f'wrote {write("latency", results)}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
