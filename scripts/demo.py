@@ -5,8 +5,9 @@ learner_node as separate processes over DDS (with dock_sim.bringup, as `ros2 run
 faster than real time, and follows dock/trial: one line per trial, and after each evaluation
 (greedy trials, no learning) its success rate. It stops when an evaluation reaches the target
 or the trial budget runs out, then writes to the output folder: the learning curve (CSV and
-PNG), summary.json, the learner's checkpoint, and a GIF of a docked evaluation trial as
-perception saw it (dock/debug_image). Exit code 0 when the target was reached.
+PNG), summary.json, the learner's checkpoint, a bag of the run's observations, commands and
+trials (for bag_learn), and a GIF of a docked evaluation trial as perception saw it
+(dock/debug_image). Exit code 0 when the target was reached.
 """
 
 from __future__ import annotations
@@ -143,6 +144,8 @@ def main() -> int:
                                            str(out / 'checkpoint'), 'obs_timeout_s': 1.0,
                                            'eval_every': args.eval_every,
                                            'eval_trials': args.eval_trials}),
+        ('dock_sim', 'bag_record', {**sim_time, 'output': str(out / 'run'), 'topics': str(
+            ['dock/observation', 'cmd_vel', 'dock/trial', 'sim/ground_truth'])}),
     ]
     print(f'make demo: {args.algorithm} at {args.real_time_factor}x real time, ROS domain '
           f'{domain}; logs in {out}/', flush=True)
