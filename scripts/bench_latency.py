@@ -16,16 +16,13 @@ import tempfile
 import time
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import TwistStamped
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
 from benchlib import table, write
-from dock_sim.bringup import executable, graph_env, next_domain_id, Process, ros_args
+from dock_sim.bringup import graph_env, next_domain_id, NodeSpec, start_nodes, stop_all
+from dock_sim.ros_probe import Probe
 
 DURATION_S = 40.0
 
@@ -36,16 +33,13 @@ def main() -> int:
     logs = pathlib.Path(tempfile.mkdtemp(prefix='bench_latency_'))
     sim_time = {'use_sim_time': True}
     specs = [
-        ('dock_sim', 'sim_node', {'camera_rate_hz': 30.0, 'seed': 1}),
-        ('dock_perception', 'perception_node', sim_time),
-        ('dock_learning', 'learner_node', {**sim_time, 'stamped': True,
-                                           'control_period_s': 0.1, 'eval_every': 0}),
+        NodeSpec('dock_sim', 'sim_node', {'camera_rate_hz': 30.0, 'seed': 1}),
+        NodeSpec('dock_perception', 'perception_node', sim_time),
+        NodeSpec('dock_learning', 'learner_node', {**sim_time, 'stamped': True,
+                                                   'control_period_s': 0.1, 'eval_every': 0}),
     ]
-    processes = [Process(exe, [str(executable(pkg, exe)), *ros_args(params)], env,
-                         logs / f'{exe}.log') for pkg, exe, params in specs]
-    context = Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = Node('latency_probe', context=context)
+    processes = start_nodes(specs, env, logs)
+    probe = Probe(domain, 'latency_probe')
     arrivals: dict[tuple[int, int], float] = {}
     latencies: list[float] = []
     seen: set[tuple[int, int]] = set()
@@ -60,24 +54,15 @@ def main() -> int:
         seen.add(key)
         latencies.append(time.monotonic() - arrivals[key])
 
-    node.create_subscription(Image, 'camera/image_raw', on_image, qos_profile_sensor_data)
-    node.create_subscription(TwistStamped, 'cmd_vel', on_cmd, 100)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
+    probe.node.create_subscription(Image, 'camera/image_raw', on_image, qos_profile_sensor_data)
+    probe.node.create_subscription(TwistStamped, 'cmd_vel', on_cmd, 100)
     try:
-        warmup = time.monotonic() + 5.0
-        while time.monotonic() < warmup:
-            executor.spin_once(timeout_sec=0.05)
+        probe.spin_for(5.0)
         latencies.clear()
-        end = time.monotonic() + DURATION_S
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
+        probe.spin_for(DURATION_S)
     finally:
-        for process in reversed(processes):
-            process.stop()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        stop_all(processes)
+        probe.close()
     if len(latencies) < 50:
         print(f'bench_latency: only {len(latencies)} decisions measured; logs in {logs}',
               file=sys.stderr)

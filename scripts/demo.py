@@ -22,17 +22,13 @@ import time
 
 import matplotlib
 import numpy as np
-import rclpy
 from dock_interfaces.msg import TrialEvent
 from PIL import Image as PilImage
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
-from dock_sim.bringup import executable, graph_env, next_domain_id, Process, ros_args
+from dock_sim.bringup import graph_env, next_domain_id, NodeSpec, start_nodes, stop_all
+from dock_sim.ros_probe import Probe
 
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
@@ -136,36 +132,29 @@ def main() -> int:
     env = graph_env(domain)
     sim_time = {'use_sim_time': True}
     nodes = [
-        ('dock_sim', 'sim_node', {'real_time_factor': args.real_time_factor,
-                                  'seed': args.seed}),
-        ('dock_perception', 'perception_node', sim_time),
-        ('dock_learning', 'learner_node', {**sim_time, 'algorithm': args.algorithm,
-                                           'seed': args.seed, 'checkpoint_dir':
-                                           str(out / 'checkpoint'), 'obs_timeout_s': 1.0,
-                                           'eval_every': args.eval_every,
-                                           'eval_trials': args.eval_trials}),
-        ('dock_sim', 'bag_record', {**sim_time, 'output': str(out / 'run'), 'topics': str(
+        NodeSpec('dock_sim', 'sim_node', {'real_time_factor': args.real_time_factor,
+                                          'seed': args.seed}),
+        NodeSpec('dock_perception', 'perception_node', sim_time),
+        NodeSpec('dock_learning', 'learner_node', {
+            **sim_time, 'algorithm': args.algorithm, 'seed': args.seed,
+            'checkpoint_dir': str(out / 'checkpoint'), 'obs_timeout_s': 1.0,
+            'eval_every': args.eval_every, 'eval_trials': args.eval_trials}),
+        NodeSpec('dock_sim', 'bag_record', {**sim_time, 'output': str(out / 'run'), 'topics': str(
             ['dock/observation', 'cmd_vel', 'dock/trial', 'sim/ground_truth'])}),
     ]
     print(f'make demo: {args.algorithm} at {args.real_time_factor}x real time, ROS domain '
           f'{domain}; logs in {out}/', flush=True)
-    processes = [Process(exe, [str(executable(pkg, exe)), *ros_args(params)], env,
-                         out / f'{exe}.log') for pkg, exe, params in nodes]
-    context = Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = Node('demo_monitor', context=context,
-                parameter_overrides=[Parameter('use_sim_time', value=True)])
+    processes = start_nodes(nodes, env, out)
+    probe = Probe(domain, 'demo_monitor', use_sim_time=True)
     monitor = Monitor(args.eval_trials)
-    node.create_subscription(TrialEvent, 'dock/trial', monitor.on_trial, 100)
-    node.create_subscription(Image, 'dock/debug_image', monitor.on_debug_image,
-                             qos_profile_sensor_data)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
+    probe.node.create_subscription(TrialEvent, 'dock/trial', monitor.on_trial, 100)
+    probe.node.create_subscription(Image, 'dock/debug_image', monitor.on_debug_image,
+                                   qos_profile_sensor_data)
     start = time.monotonic()
     reached = False
     try:
         while time.monotonic() - start < args.max_wall_s:
-            executor.spin_once(timeout_sec=0.1)
+            probe.spin_for(0.1)
             if monitor.curve and monitor.curve[-1][1] >= args.target:
                 reached = True
                 break
@@ -178,11 +167,8 @@ def main() -> int:
     except KeyboardInterrupt:
         pass
     finally:
-        for process in reversed(processes):
-            process.stop()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        stop_all(processes)
+        probe.close()
     wall = time.monotonic() - start
     write_results(out, monitor, args, reached, wall)
     verdict = 'reached' if reached else 'did not reach'

@@ -13,17 +13,13 @@ import math
 import pathlib
 import shutil
 import sys
-import time
 
-import rclpy
 from dock_interfaces.msg import DockObservation, TrialEvent
 from geometry_msgs.msg import Twist
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 
-from dock_sim.bringup import executable, graph_env, next_domain_id, Process, ros_args
+from dock_sim.bringup import graph_env, next_domain_id, NodeSpec, start_nodes, stop_all
+from dock_sim.ros_probe import Probe
 
 TOPICS = ['camera/image_raw', 'camera/camera_info', 'sim/ground_truth', 'dock/observation',
           'cmd_vel', 'dock/trial', '/clock']
@@ -95,41 +91,26 @@ def record(scenario: str, out: pathlib.Path, seed: int, log_dir: pathlib.Path) -
     shutil.rmtree(bag, ignore_errors=True)
     sim_time = {'use_sim_time': True}
     specs = [
-        ('dock_sim', 'sim_node', {'seed': seed, 'noise_std': 0.0, 'camera_rate_hz': 5.0}),
-        ('dock_perception', 'perception_node', sim_time),
-        ('dock_sim', 'bag_record', {**sim_time, 'output': str(bag), 'compression': 'zstd',
-                                    'topics': str(TOPICS)}),
+        NodeSpec('dock_sim', 'sim_node', {'seed': seed, 'noise_std': 0.0,
+                                          'camera_rate_hz': 5.0}),
+        NodeSpec('dock_perception', 'perception_node', sim_time),
+        NodeSpec('dock_sim', 'bag_record', {**sim_time, 'output': str(bag),
+                                            'compression': 'zstd', 'topics': str(TOPICS)}),
     ]
-    processes = [Process(exe, [str(executable(pkg, exe)), *ros_args(params)], env,
-                         log_dir / f'{scenario}-{exe}.log') for pkg, exe, params in specs]
-    context = Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = Node('bag_scenario', context=context,
-                parameter_overrides=[Parameter('use_sim_time', value=True)])
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
+    processes = start_nodes(specs, env, log_dir, prefix=f'{scenario}-')
+    probe = Probe(domain, 'bag_scenario', use_sim_time=True)
     try:
-        controller = Controller(node, scenario)
-        deadline = time.monotonic() + 15.0
-        while time.monotonic() < deadline and not all(
-                f'recording {t}' in processes[2].log()
-                for t in ('/dock/observation', '/dock/trial', '/cmd_vel')):
-            executor.spin_once(timeout_sec=0.1)
+        controller = Controller(probe.node, scenario)
+        probe.spin_until(lambda: all(f'recording {t}' in processes[2].log() for t in (
+            '/dock/observation', '/dock/trial', '/cmd_vel')), 15.0)
         controller.active = True
-        deadline = time.monotonic() + 60.0
-        while not controller.done and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        end = time.monotonic() + 1.0
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
+        probe.spin_until(lambda: controller.done, 60.0)
+        probe.spin_for(1.0)
         if not controller.done:
             raise RuntimeError(f'{scenario} did not finish in 60 s; see {log_dir}')
     finally:
-        for process in reversed(processes):
-            process.stop()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        stop_all(processes)
+        probe.close()
     size = sum(f.stat().st_size for f in bag.rglob('*') if f.is_file())
     print(f'{bag}: {size / 1e6:.1f} MB')
 

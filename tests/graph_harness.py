@@ -12,16 +12,13 @@ from __future__ import annotations
 
 import pathlib
 import sys
-import time
 from typing import Any, Callable, Iterable, Sequence
 
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
-from dock_sim.bringup import executable, graph_env, next_domain_id, Process, ros_args
+from dock_sim.bringup import (executable, graph_env, next_domain_id, Process, ros_args,
+                              stop_all)
+from dock_sim.ros_probe import Probe
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -38,11 +35,8 @@ class Graph:
         self.log_dir = log_dir
         self.processes: list[Process] = []
         self.env = graph_env(self.domain_id)
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=self.domain_id)
-        self.node = Node('graph_probe', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
+        self.probe = Probe(self.domain_id, 'graph_probe')
+        self.node = self.probe.node
 
     def start(self, package: str, name: str, *args: str,
               params: dict[str, Any] | None = None, label: str | None = None) -> Process:
@@ -64,17 +58,12 @@ class Graph:
     def spin_until(self, condition: Callable[[], bool], timeout_s: float,
                    what: str = 'condition') -> None:
         """Spin the probe until condition() holds; raise GraphError at the deadline."""
-        deadline = time.monotonic() + timeout_s
-        while not condition():
-            if time.monotonic() > deadline:
-                raise GraphError(f'{what} not met within {timeout_s} s\n{self.logs()}')
-            self.executor.spin_once(timeout_sec=0.02)
+        if not self.probe.spin_until(condition, timeout_s):
+            raise GraphError(f'{what} not met within {timeout_s} s\n{self.logs()}')
 
     def spin_for(self, duration_s: float) -> None:
         """Spin the probe for a while, delivering messages to its callbacks."""
-        deadline = time.monotonic() + duration_s
-        while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.02)
+        self.probe.spin_for(duration_s)
 
     def wait_for_topics(self, topics: Iterable[str], timeout_s: float = 15.0) -> None:
         """Wait until every topic has at least one publisher."""
@@ -122,11 +111,8 @@ class Graph:
 
     def close(self) -> None:
         """Stop and reap every process, then shut the probe down."""
-        for process in reversed(self.processes):
-            process.stop()
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
+        stop_all(self.processes)
+        self.probe.close()
 
     def _absolute(self, topic: str) -> str:
         return topic if topic.startswith('/') else '/' + topic

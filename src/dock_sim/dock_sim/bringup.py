@@ -15,12 +15,21 @@ import pathlib
 import signal
 import subprocess
 import time
-from typing import Any, Sequence
+from typing import Any, NamedTuple, Sequence
 
-__all__ = ['BringupError', 'Process', 'executable', 'graph_env', 'next_domain_id', 'ros_args']
+__all__ = ['BringupError', 'NodeSpec', 'Process', 'executable', 'graph_env', 'next_domain_id',
+           'ros_args', 'start_nodes', 'stop_all']
 
 # Fast DDS derives its ports from the domain id; 1..101 stays below Linux's ephemeral ports.
 _DOMAIN_IDS = itertools.cycle([1 + (os.getpid() + i) % 101 for i in range(101)])
+
+
+class NodeSpec(NamedTuple):
+    """An executable to run: package, name and parameters."""
+
+    package: str
+    name: str
+    params: dict[str, Any]
 
 
 class BringupError(RuntimeError):
@@ -130,3 +139,18 @@ def _param_text(value: Any) -> str:
     if isinstance(value, bool):
         return 'true' if value else 'false'
     return str(value)
+
+
+def start_nodes(specs: Sequence[NodeSpec], env: dict[str, str], log_dir: pathlib.Path,
+                prefix: str = '') -> list[Process]:
+    """Start each executable with its parameters; logs go to log_dir/<prefix><name>.log."""
+    log_dir.mkdir(parents=True, exist_ok=True)
+    return [Process(spec.name, [str(executable(spec.package, spec.name)),
+                                *ros_args(spec.params)], env,
+                    log_dir / f'{prefix}{spec.name}.log') for spec in specs]
+
+
+def stop_all(processes: Sequence[Process]) -> None:
+    """Stop processes in the reverse order of their start (consumers before producers)."""
+    for process in reversed(processes):
+        process.stop()
