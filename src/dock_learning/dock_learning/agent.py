@@ -28,6 +28,8 @@ class Agent:
 
     algorithm: ClassVar[str]
     """The name the registry and saved files use."""
+    accepts_reward_model: ClassVar[bool] = False
+    """Whether the constructor takes the task's reward function (reward_model=)."""
 
     def __init__(self, config: Any, low: np.ndarray, high: np.ndarray, n_actions: int,
                  rng: np.random.Generator) -> None:

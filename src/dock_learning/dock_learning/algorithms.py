@@ -12,13 +12,14 @@ import numpy as np
 from dock_learning.agent import Agent, read_saved
 from dock_learning.errors import ConfigError
 from dock_learning.lspi_agents import Lspi, LspiConfig, LspiPlus, LspiPlusConfig
-from dock_learning.model_based import ModelLspiPlus, ModelLspiPlusConfig
+from dock_learning.model_based import ModelLspiPlus, ModelLspiPlusConfig, RewardModel
 from dock_learning.tabular import (DynaQ, DynaQConfig, DynaQPS, DynaQPSConfig, DynaQPSDE,
                                    DynaQPSDEConfig, QLearning, QLearningConfig)
 
 __all__ = ['ALGORITHMS', 'PAPER_ALGORITHMS', 'load_agent', 'make_agent', 'make_config']
 
 ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
+    # Learns the dynamics only; the task's reward function comes from the env when it has one.
     'lspi_plus': (ModelLspiPlus, ModelLspiPlusConfig()),
     # Less random exploration than the paper's 0.4: random turns make the robot drift off.
     'lspi': (Lspi, LspiConfig(epsilon=0.1)),
@@ -30,6 +31,10 @@ ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
     'lspi_paper': (Lspi, LspiConfig(basis='paper', update_interval=1)),
     'lspi_plus_paper': (LspiPlus, LspiPlusConfig(basis='paper', update_interval=1)),
     'lspi_plus_literal': (LspiPlus, LspiPlusConfig(epsilon=0.1)),
+    # The learned local model learning the outcomes too (the previous lspi_plus).
+    'lspi_plus_learned': (ModelLspiPlus, ModelLspiPlusConfig(
+        neighbours=4, dynamics='mean', known_rewards=False, bootstrap=True,
+        late_trials=10 ** 9)),
 }
 """name -> (agent class, default configuration)."""
 
@@ -58,20 +63,31 @@ def make_config(name: str, **overrides: Any) -> Any:
 
 
 def make_agent(name: str, low: np.ndarray, high: np.ndarray, n_actions: int,
-               rng: np.random.Generator, **overrides: Any) -> Agent:
-    """A fresh learner called name for the state box [low, high] and n_actions actions."""
+               rng: np.random.Generator, reward_model: RewardModel | None = None,
+               **overrides: Any) -> Agent:
+    """A fresh learner called name for the state box [low, high] and n_actions actions.
+
+    reward_model, the task's reward function (next states -> reward, terminated), goes to
+    the learners that can use it (`accepts_reward_model`); the others learn the rewards.
+    """
     config = make_config(name, **overrides)
     if n_actions < 2:
         raise ConfigError(f'a learner needs at least 2 actions, got {n_actions}')
-    agent = ALGORITHMS[name][0](config, low, high, n_actions, rng)
+    cls = ALGORITHMS[name][0]
+    extra = {'reward_model': reward_model} if cls.accepts_reward_model else {}
+    agent = cls(config, low, high, n_actions, rng, **extra)
     agent.algorithm = name
     return agent
 
 
-def load_agent(path: str | os.PathLike) -> Agent:
-    """The agent Agent.save() wrote to path, generator state included."""
+def load_agent(path: str | os.PathLike, reward_model: RewardModel | None = None) -> Agent:
+    """The agent Agent.save() wrote to path, generator state included.
+
+    A reward function is code, not saved state: give it again for a learner that uses one.
+    """
     meta, arrays = read_saved(path)
     agent = make_agent(meta['algorithm'], np.array(meta['low']), np.array(meta['high']),
-                       meta['n_actions'], np.random.default_rng(), **meta['config'])
+                       meta['n_actions'], np.random.default_rng(), reward_model,
+                       **meta['config'])
     agent.restore(meta, arrays)
     return agent

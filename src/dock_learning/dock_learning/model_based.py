@@ -7,10 +7,13 @@ IV.B, "make the most of the available training data" by solving the Bellman equa
 model built from all experience, but builds the model so that it generalises:
 
 - Dynamics: a relocatable local model (the effect of an action varies smoothly over the state
-  space): the next state of any state x under action a is x plus the mean displacement of the
-  `neighbours` real transitions with action a that started closest to x.
-- Outcomes: where a predicted next state lands decides what happens there, as in the real
-  task: it gets the reward and termination of the real transition that landed closest to it.
+  space): the next state of any state x under action a is x plus the displacement of an affine
+  fit (or the mean) to the `neighbours` real transitions with action a that started closest.
+- Outcomes: with the task's reward function (`reward_model`, next states -> reward and
+  termination, which dock_sim declares from Table IV), the predicted step is judged by it,
+  where it first ends the trial; the successors are the fitted step plus the fit's residuals
+  at the nearest neighbours, so the actuation noise is planned for. Without it, a predicted
+  next state gets the reward and termination of the real transition that landed closest.
 - Solution: the model's Bellman equations on a fine grid with multilinear interpolation
   between grid points, an averager (Gordon 1995), so value iteration converges; warm-started
   from the previous solution, it needs few sweeps after each trial.
@@ -22,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+from typing import Callable
 
 import numpy as np
 from scipy import sparse
@@ -31,7 +35,11 @@ from dock_learning.agent import Agent
 from dock_learning.errors import ConfigError
 from dock_learning.lspi_agents import SampleStore
 
-__all__ = ['ModelLspiPlus', 'ModelLspiPlusConfig', 'interpolation_weights', 'multilinear']
+__all__ = ['ModelLspiPlus', 'ModelLspiPlusConfig', 'RewardModel', 'interpolation_weights',
+           'local_linear_steps', 'multilinear']
+
+RewardModel = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+"""The task's reward function: next states (n, d) -> (reward (n,), terminated (n,))."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,8 +50,8 @@ class ModelLspiPlusConfig:
     """Discount per decision (the paper's 0.9)."""
     epsilon: float = 0.1
     """Probability of a uniformly random action while learning."""
-    neighbours: int = 4
-    """Real transitions averaged to predict a displacement."""
+    neighbours: int = 12
+    """Real transitions (nearest to a node) its displacement is fitted to."""
     grid_points: tuple[int, ...] = (81, 76)
     """Points of the planning grid per state dimension (2 deg x 0.04 m on the dock's box)."""
     tol: float = 1e-3
@@ -53,17 +61,36 @@ class ModelLspiPlusConfig:
     dense_trials: int = 20
     """Plan after every one of the first this many trials ..."""
     plan_interval: int = 5
-    """... and after every plan_interval-th trial from then on, when the model changes little."""
-    bootstrap: bool = True
+    """... and after every plan_interval-th trial from then on, when the model changes little,"""
+    late_trials: int = 50
+    """... until this many trials; after that ..."""
+    late_interval: int = 25
+    """... after every late_interval-th trial, when a few more trials barely move it."""
+    bootstrap: bool = False
     """Act on the model of a bootstrap resample of the transitions (Thompson-style exploration)."""
+    dynamics: str = 'local_linear'
+    """Displacement model: local_linear (affine fit to the neighbours) or mean (their mean)."""
+    known_rewards: bool = True
+    """Use the task's reward function when the env declares one (else learned outcomes)."""
+    event_substeps: int = 20
+    """Points along a predicted step at which the reward function looks for the trial's end."""
+    noise_samples: int = 12
+    """Successors per node and action with the known rewards: the fit's nearest residuals."""
+    linear_ridge: float = 0.1
+    """Ridge of the local affine fit, relative to the neighbours' spread (shrinks to the mean)."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.gamma < 1:
             raise ConfigError(f'gamma must be in [0, 1), got {self.gamma}')
         if not 0 <= self.epsilon <= 1:
             raise ConfigError(f'epsilon must be in [0, 1], got {self.epsilon}')
-        if self.neighbours < 1 or self.plan_interval < 1 or self.max_sweeps < 1:
-            raise ConfigError('neighbours, plan_interval and max_sweeps must be >= 1')
+        if min(self.neighbours, self.plan_interval, self.late_interval, self.max_sweeps) < 1:
+            raise ConfigError('neighbours, plan_interval, late_interval and max_sweeps must be '
+                              '>= 1')
+        if self.dynamics not in ('local_linear', 'mean'):
+            raise ConfigError(f'dynamics must be local_linear or mean, got {self.dynamics!r}')
+        if self.event_substeps < 1 or self.linear_ridge < 0:
+            raise ConfigError('event_substeps must be >= 1 and linear_ridge >= 0')
         if min(self.grid_points) < 2:
             raise ConfigError(f'grid_points must be >= 2 each, got {self.grid_points}')
 
@@ -76,13 +103,20 @@ def interpolation_weights(shape: tuple[int, ...], u: np.ndarray
     sum(values.ravel()[index] * weight, axis=1).
     """
     dims = np.array(shape)
+    n, d = u.shape
     x = np.clip(u, 0.0, 1.0) * (dims - 1)
     i = np.minimum(x.astype(np.int64), dims - 2)
     f = x - i
-    corners = np.array(list(itertools.product((0, 1), repeat=len(shape))))
-    index = np.ravel_multi_index(tuple(np.moveaxis(i[:, None, :] + corners[None], 2, 0)),
-                                 shape)
-    weight = np.prod(np.where(corners[None] == 1, f[:, None, :], 1.0 - f[:, None, :]), axis=2)
+    strides = [int(np.prod(shape[j + 1:])) for j in range(d)]  # C order, as ravel()
+    base = i @ np.array(strides, dtype=np.int64)
+    index = np.empty((n, 2 ** d), dtype=np.int64)
+    weight = np.empty((n, 2 ** d))
+    for c, corner in enumerate(itertools.product((0, 1), repeat=d)):
+        index[:, c] = base + sum(s for s, up in zip(strides, corner) if up)
+        w = f[:, 0] if corner[0] else 1.0 - f[:, 0]
+        for j in range(1, d):
+            w = w * (f[:, j] if corner[j] else 1.0 - f[:, j])
+        weight[:, c] = w
     return index, weight
 
 
@@ -92,13 +126,46 @@ def multilinear(table: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.sum(table.ravel()[index] * weight, axis=1)
 
 
+def local_linear_steps(u: np.ndarray, step: np.ndarray, nodes: np.ndarray, k: int,
+                       ridge: float) -> tuple[np.ndarray, np.ndarray]:
+    """Displacement at each node from an affine fit to its k nearest transitions (u, step).
+
+    The fit is ridge-regularised toward the neighbours' mean step (ridge relative to their
+    spread), and evaluated at the node clipped to the neighbours' bounding box: linear
+    interpolation inside the data, the nearest edge's value beyond it, never a long
+    extrapolation. Returns the fitted steps (m, d) and the fit's residuals at the neighbours
+    (m, k, d), nearest first, inflated by sqrt(k / (k - d - 1)) for the parameters fitted.
+    """
+    k = min(k, len(u))
+    _, j = cKDTree(u).query(nodes, k=k)
+    j = j.reshape(len(nodes), k)
+    x, y = u[j], step[j]
+    mean = y.mean(axis=1)
+    d = u.shape[1]
+    if k <= d + 1:
+        return mean, y - mean[:, None]
+    centre = x.mean(axis=1)
+    xc, yc = x - centre[:, None], y - mean[:, None]
+    xt = xc.transpose(0, 2, 1)
+    a = xt @ xc
+    scale = np.trace(a, axis1=1, axis2=2) / d
+    a += (ridge * scale + 1e-12)[:, None, None] * np.eye(d)
+    slope = np.linalg.solve(a, xt @ yc)
+    offset = np.clip(nodes, x.min(axis=1), x.max(axis=1)) - centre
+    residual = (yc - xc @ slope) * np.sqrt(k / (k - d - 1))
+    return mean + (offset[:, None, :] @ slope)[:, 0], residual
+
+
 class ModelLspiPlus(Agent):
     """Learn the local model from every transition; re-solve it after trials."""
 
     algorithm = 'lspi_plus'
+    accepts_reward_model = True
 
-    def __init__(self, config: ModelLspiPlusConfig, low, high, n_actions, rng) -> None:
+    def __init__(self, config: ModelLspiPlusConfig, low, high, n_actions, rng,
+                 reward_model: RewardModel | None = None) -> None:
         super().__init__(config, low, high, n_actions, rng)
+        self.reward_model = reward_model if config.known_rewards else None
         if len(config.grid_points) != self.low.size:
             raise ConfigError(f'grid_points {config.grid_points} must have one entry per state '
                               f'dimension ({self.low.size})')
@@ -127,21 +194,31 @@ class ModelLspiPlus(Agent):
     def end_trial(self) -> None:
         super().end_trial()
         c = self.config
-        due = self.trials <= c.dense_trials or self.trials % c.plan_interval == 0
+        late = self.trials > c.late_trials
+        due = self.trials <= c.dense_trials or self.trials % (
+            c.late_interval if late else c.plan_interval) == 0
         if self.samples.n and due:
             self.plan()
 
     def model(self, rows: np.ndarray | None = None
               ) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
-        """Per action: predicted next state (scaled), reward and termination of every node.
+        """Per action: predicted next states (scaled), rewards and terminations of every node.
 
-        rows selects (with repetition) the transitions the model is built from; all by default.
+        Each node has a few equally likely successors, shapes (nodes, successors, d) and
+        (nodes, successors). rows selects (with repetition) the transitions the model is built
+        from; all by default. With the task's reward function, the successors are the fitted
+        step plus the fit's residuals at the nearest `noise_samples` neighbours (the
+        actuation noise as observed), and the outcome is where the reward function says the
+        step first ends the trial; without it, one successor, whose outcome is that of the
+        real transition that landed nearest.
         """
         s = self.samples
+        c = self.config
         rows = np.arange(s.n) if rows is None else rows
         u, u_next = self.scale(s.view('s')[rows]), self.scale(s.view('s_next')[rows])
         a, absorbing, r = s.view('a')[rows], s.view('absorbing')[rows], s.view('r')[rows]
-        landings = cKDTree(u_next)
+        known = self.reward_model is not None
+        landings = None if known else cKDTree(u_next)
         nexts, rewards, ends = [], [], []
         for action in range(self.n_actions):
             # Displacements of full steps: a transition cut short by the end of the trial
@@ -150,18 +227,75 @@ class ModelLspiPlus(Agent):
             if not mask.any():
                 mask = a == action
             if mask.any():
-                k = min(self.config.neighbours, int(mask.sum()))
-                _, j = cKDTree(u[mask]).query(self.nodes, k=k)
-                j = j.reshape(len(self.nodes), k)
-                step = (u_next[mask] - u[mask])[j].mean(axis=1)
+                step, residual = self.steps_at(u[mask], u_next[mask] - u[mask])
             else:
                 step = np.zeros_like(self.nodes)
-            predicted = self.nodes + step
-            _, nearest = landings.query(predicted)
+                residual = np.zeros((len(self.nodes), 1, self.low.size))
+            if known:
+                if c.noise_samples:
+                    step = step[:, None, :] + residual[:, :c.noise_samples]
+                else:
+                    step = step[:, None, :]
+                predicted, reward, end = self.events(step)
+            else:
+                predicted = self.nodes + step
+                _, nearest = landings.query(predicted)
+                predicted, reward, end = predicted[:, None], r[nearest, None], absorbing[
+                    nearest, None]
             nexts.append(predicted)
-            rewards.append(r[nearest])
-            ends.append(absorbing[nearest])
+            rewards.append(reward)
+            ends.append(end)
         return nexts, rewards, ends
+
+    def steps_at(self, u: np.ndarray, step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The displacement model at every node from transitions starting at u (scaled).
+
+        Returns the predicted steps (nodes, d) and residuals (nodes, neighbours, d).
+        """
+        c = self.config
+        if c.dynamics == 'local_linear':
+            return local_linear_steps(u, step, self.nodes, c.neighbours, c.linear_ridge)
+        k = min(c.neighbours, len(u))
+        _, j = cKDTree(u).query(self.nodes, k=k)
+        near = step[j.reshape(len(self.nodes), k)]
+        mean = near.mean(axis=1)
+        return mean, near - mean[:, None]
+
+    def events(self, step: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Walk each node's predicted steps (nodes, successors, d) with the reward function.
+
+        Returns the landings (scaled), rewards and whether the trial ended there, each per
+        node and successor. A step whose end the reward function calls terminal is sampled at
+        event_substeps points, as a real step is, and judged at the first terminal one: an
+        arrival part-way through a step counts where it happens, not where the step would
+        have ended. (A step that ends in a non-terminal state is taken not to have crossed a
+        terminal region on the way, true of the dock's goal and bounds.)
+        """
+        m = self.config.event_substeps
+        n, k, d = step.shape
+        points = self.nodes[:, None, :] + step
+        flat = points.reshape(-1, d)
+        reward, terminated = self.judge(flat)
+        hit = np.flatnonzero(terminated)
+        if hit.size and m > 1:
+            t = np.arange(1, m + 1) / m
+            start = np.repeat(self.nodes, k, axis=0)[hit]
+            walk = start[:, None, :] + t[None, :, None] * (flat[hit] - start)[:, None, :]
+            r_walk, end_walk = self.judge(walk.reshape(-1, d))
+            r_walk, end_walk = r_walk.reshape(-1, m), end_walk.reshape(-1, m)
+            first = end_walk.argmax(axis=1)
+            rows = np.arange(hit.size)
+            flat = flat.copy()
+            flat[hit] = walk[rows, first]
+            reward[hit] = r_walk[rows, first]
+        return flat.reshape(n, k, d), reward.reshape(n, k), terminated.reshape(n, k)
+
+    def judge(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The reward function at scaled points (n, d): (reward, terminated) as arrays."""
+        real = self.low + points * (self.high - self.low)
+        reward, terminated = self.reward_model(real)
+        return (np.array(reward, dtype=float).reshape(len(points)),
+                np.array(terminated, dtype=bool).reshape(len(points)))
 
     def plan(self) -> None:
         """Solve the model of all transitions for greedy(); a resample's for act()."""
@@ -183,12 +317,18 @@ class ModelLspiPlus(Agent):
         # The landings stay put during the sweeps: their interpolation weights are computed
         # once, with the discount and the termination folded in.
         n = len(self.nodes)
-        backup = []
+        backup, mean_reward = [], []
         for a in range(self.n_actions):
-            index, weight = interpolation_weights(c.grid_points, nexts[a])
-            weight = c.gamma * weight * ~ends[a][:, None]
-            indptr = np.arange(0, index.size + 1, index.shape[1])
-            backup.append(sparse.csr_matrix((weight.ravel(), index.ravel(), indptr), (n, n)))
+            k = nexts[a].shape[1]
+            index, weight = interpolation_weights(c.grid_points,
+                                                  nexts[a].reshape(-1, self.low.size))
+            weight = (c.gamma / k) * weight * ~ends[a].reshape(-1)[:, None]
+            indptr = np.arange(0, index.size + 1, k * index.shape[1])
+            matrix = sparse.csr_matrix((weight.ravel(), index.ravel(), indptr), (n, n))
+            matrix.sum_duplicates()  # successors close together share grid corners
+            backup.append(matrix)
+            mean_reward.append(rewards[a].mean(axis=1))
+        rewards = mean_reward
         self.sweeps = 0
         for _ in range(c.max_sweeps):
             self.sweeps += 1

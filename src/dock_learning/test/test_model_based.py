@@ -7,7 +7,7 @@ import pytest
 
 from dock_learning.algorithms import make_agent
 from dock_learning.errors import ConfigError
-from dock_learning.model_based import multilinear
+from dock_learning.model_based import local_linear_steps, multilinear
 
 LOW, HIGH = np.array([0.0, 0.0]), np.array([1.0, 1.0])
 
@@ -24,20 +24,20 @@ def test_multilinear_is_exact_on_bilinear_functions() -> None:
 
 def test_model_relocates_displacements_and_copies_landing_outcomes() -> None:
     """Nodes move by their nearest transitions' mean step; outcomes are the nearest landing's."""
-    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), neighbours=2,
-                       grid_points=(3, 3), dense_trials=0)
+    agent = make_agent('lspi_plus_learned', LOW, HIGH, 2, np.random.default_rng(0),
+                       neighbours=2, grid_points=(3, 3), dense_trials=0)
     agent.observe(np.array([0.5, 0.5]), 0, -1.0, np.array([0.5, 0.4]), False)
     agent.observe(np.array([0.5, 0.9]), 0, -1.0, np.array([0.5, 0.7]), False)
     agent.observe(np.array([0.5, 0.2]), 1, 10.0, np.array([0.5, 0.0]), True)
     nexts, rewards, ends = agent.model()
     # Action 0: the two transitions step (0, -0.1) and (0, -0.2): every node moves (0, -0.15).
-    np.testing.assert_allclose(nexts[0], agent.nodes + [0.0, -0.15])
+    np.testing.assert_allclose(nexts[0][:, 0], agent.nodes + [0.0, -0.15])
     # Action 1 has only a terminal transition, which then serves: step (0, -0.2).
-    np.testing.assert_allclose(nexts[1], agent.nodes + [0.0, -0.2])
+    np.testing.assert_allclose(nexts[1][:, 0], agent.nodes + [0.0, -0.2])
     # Node (0.5, 0) under action 1 lands at (0.5, -0.2): nearest landing is the terminal one.
     centre_bottom = 3 * 1 + 0
-    assert rewards[1][centre_bottom] == 10.0 and ends[1][centre_bottom]
-    assert rewards[0][3 * 1 + 2] == -1.0 and not ends[0][3 * 1 + 2]
+    assert rewards[1][centre_bottom, 0] == 10.0 and ends[1][centre_bottom, 0]
+    assert rewards[0][3 * 1 + 2, 0] == -1.0 and not ends[0][3 * 1 + 2, 0]
 
 
 def test_planning_solves_the_models_bellman_equations() -> None:
@@ -74,8 +74,8 @@ def test_grid_must_match_the_state_dimension() -> None:
 
 def test_acting_follows_a_bootstrap_model_and_greedy_the_full_one() -> None:
     """act() uses the model of a resample drawn from the agent's generator; greedy() all data."""
-    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(3), grid_points=(4, 4),
-                       epsilon=0.0)
+    agent = make_agent('lspi_plus_learned', LOW, HIGH, 2, np.random.default_rng(3),
+                       grid_points=(4, 4), epsilon=0.0)
     rng = np.random.default_rng(4)
     for _ in range(12):
         s = rng.random(2)
@@ -98,8 +98,84 @@ def test_acting_follows_a_bootstrap_model_and_greedy_the_full_one() -> None:
 
 def test_without_bootstrap_acting_and_greedy_share_one_model() -> None:
     """bootstrap=False: the acting values are the greedy ones."""
-    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), grid_points=(3, 3),
-                       bootstrap=False)
+    agent = make_agent('lspi_plus_learned', LOW, HIGH, 2, np.random.default_rng(0),
+                       grid_points=(3, 3), bootstrap=False)
     agent.observe(np.array([0.5, 0.5]), 0, -1.0, np.array([0.5, 0.4]), True)
     agent.end_trial()
     assert agent.q_act is agent.q
+
+
+def corridor_rewards(next_obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Arriving at y <= 0.1 docks (+10) if |x - 0.5| <= 0.1, else -5; leaving -5; -0.1 a step."""
+    x, y = np.asarray(next_obs, dtype=float).T
+    outside = (x < 0) | (x > 1) | (y > 1)
+    arrived = ~outside & (y <= 0.1 + 1e-9)
+    docked = arrived & (np.abs(x - 0.5) <= 0.1 + 1e-9)
+    terminated = outside | arrived
+    return np.where(docked, 10.0, np.where(terminated, -5.0, -0.1)), terminated
+
+
+def test_the_known_reward_model_plans_docking_it_never_saw() -> None:
+    """With the task's reward function, steps far from the goal are enough to plan docking.
+
+    It never saw the goal; learning the outcomes from the same samples cannot tell the nodes
+    apart.
+    """
+    rng = np.random.default_rng(0)
+    known = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), corridor_rewards,
+                       grid_points=(21, 21), tol=1e-6)
+    learned = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0),
+                         grid_points=(21, 21), tol=1e-6)
+    for _ in range(30):  # action 0 moves (-0.1, -0.1), action 1 (+0.1, -0.1)
+        s = rng.uniform([0.2, 0.6], [0.8, 1.0])
+        a = int(rng.integers(2))
+        for agent in (known, learned):
+            agent.observe(s, a, -0.1, s + [0.2 * a - 0.1, -0.1], False)
+    known.end_trial()
+    learned.end_trial()
+    # Right of the goal, two steps above the arrival line: turn left (0), twice, to dock.
+    assert known.greedy(np.array([0.7, 0.3])) == 0
+    assert known.greedy(np.array([0.3, 0.3])) == 1
+    # The values are the returns: a step then docking, or a step then a miss either way.
+    np.testing.assert_allclose(known.q_values(np.array([[0.7, 0.3]]))[0],
+                               [-0.1 + 0.9 * 10.0, -0.1 + 0.9 * -5.0], atol=1e-4)
+    # The same samples without the reward function: every node looks alike.
+    q_learned = learned.q_values(np.array([[0.7, 0.3], [0.3, 0.3]]))
+    assert np.ptp(q_learned) < 1e-6
+
+
+def test_a_step_that_arrives_part_way_is_judged_where_it_arrives() -> None:
+    """A step is judged where it first crosses into a terminal state, not where it ends.
+
+    From (0.5, 0.2) by (+0.3, -0.2) it arrives half-way, at x = 0.65: a miss there.
+    """
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), corridor_rewards,
+                       grid_points=(11, 11), event_substeps=20)
+    node = np.flatnonzero(np.all(np.isclose(agent.nodes, [0.5, 0.2]), axis=1))[0]
+    step = np.zeros((len(agent.nodes), 1, 2))
+    step[:, 0] = [0.3, -0.2]
+    landing, reward, end = agent.events(step)
+    assert end[node, 0] and reward[node, 0] == -5.0
+    np.testing.assert_allclose(landing[node, 0], [0.65, 0.1], atol=1e-9)
+    step[:, 0] = [0.1, -0.2]  # crosses at x = 0.55: docked
+    landing, reward, end = agent.events(step)
+    assert end[node, 0] and reward[node, 0] == 10.0
+
+
+def test_local_linear_steps_recover_an_affine_field_and_the_noise() -> None:
+    """Affine displacements are fitted exactly inside the data, held at its edge beyond it.
+
+    Residuals are zero for an exact field and show the noise of a noisy one.
+    """
+    rng = np.random.default_rng(1)
+    u = rng.uniform(0.2, 0.8, (200, 2))
+    field = lambda p: np.stack([0.05 - 0.1 * p[:, 1], -0.1 + 0.02 * p[:, 0]], axis=1)  # noqa
+    nodes = np.array([[0.5, 0.5], [0.3, 0.6], [1.0, 0.5]])
+    fitted, residual = local_linear_steps(u, field(u), nodes, 12, 1e-9)
+    np.testing.assert_allclose(fitted[:2], field(nodes[:2]), atol=1e-6)
+    np.testing.assert_allclose(residual[:2], 0.0, atol=1e-6)
+    edge = u[np.argsort(np.linalg.norm(u - nodes[2], axis=1))[:12]][:, 0].max()
+    assert fitted[2, 1] == pytest.approx(field(np.array([[edge, 0.5]]))[0, 1], abs=2e-3)
+    noisy = field(u) + rng.normal(0, 0.01, u.shape)
+    _, residual = local_linear_steps(u, noisy, nodes[:1], 40, 1e-9)
+    assert residual.std() == pytest.approx(0.01, rel=0.3)
