@@ -35,8 +35,9 @@ from dock_learning.algorithms import ALGORITHMS, PAPER_ALGORITHMS, make_agent, m
 from dock_learning.errors import ConfigError
 
 __all__ = [
-    'ExperimentConfig', 'RunResult', 'evaluate', 'load_factory', 'main', 'run_experiment',
-    'run_one', 'state_bounds', 'summarize', 'trials_to',
+    'ExperimentConfig', 'RunResult', 'evaluate', 'evaluate_agents', 'learn_trial',
+    'load_factory', 'main', 'run_experiment', 'run_group', 'run_one', 'state_bounds',
+    'summarize', 'trials_to',
 ]
 
 
@@ -66,13 +67,17 @@ class ExperimentConfig:
     """Upper state bounds when the env gives none."""
     max_steps: int = 1000
     """Safety cap on the decisions of one trial, for envs without a time limit."""
+    eval_group: int = 10
+    """Seeds of one learner run side by side in one process and evaluated in one batch."""
 
     def __post_init__(self) -> None:
         unknown = [a for a in self.algorithms if a not in ALGORITHMS]
         if unknown:
             raise ConfigError(f'unknown algorithm(s) {unknown}; known: {", ".join(ALGORITHMS)}')
-        if self.seeds < 1 or self.trials < 0 or self.eval_every < 1 or self.eval_trials < 1:
-            raise ConfigError('seeds, eval_every and eval_trials must be >= 1, trials >= 0')
+        if (self.seeds < 1 or self.trials < 0 or self.eval_every < 1 or self.eval_trials < 1
+                or self.eval_group < 1):
+            raise ConfigError('seeds, eval_every, eval_trials and eval_group must be >= 1, '
+                              'trials >= 0')
 
 
 @dataclasses.dataclass
@@ -128,81 +133,140 @@ def evaluate(env: Any, agent: Any, n: int, seed: int, max_steps: int) -> tuple[f
 
     Uses env.batch(n) when the env has it, else runs the trials one after another on env.
     """
+    return evaluate_agents(env, [agent], n, [seed], max_steps)[0]
+
+
+def evaluate_agents(env: Any, agents: Sequence[Any], n: int, seeds: Sequence[int],
+                    max_steps: int) -> list[tuple[float, float, float]]:
+    """evaluate() for several agents at once: n greedy trials each, the metrics per agent.
+
+    With env.batch, every agent's n robots are stepped in one batch of n * len(agents), reset
+    with seeds[0] (numpy's per-call cost dominates batches of 100, so this is nearly as fast
+    as one agent's evaluation); otherwise each agent runs its trials on env from its seed.
+    """
+    m = len(agents)
     if hasattr(env, 'batch'):
-        batch = env.batch(n)
-        obs, _ = batch.reset(seed=seed)
-        done = np.zeros(n, dtype=bool)
-        docked = np.zeros(n, dtype=bool)
-        steps = np.zeros(n)
-        total = 0.0
+        batch = env.batch(n * m)
+        obs, _ = batch.reset(seed=seeds[0])
+        done = np.zeros(n * m, dtype=bool)
+        docked = np.zeros(n * m, dtype=bool)
+        steps = np.zeros(n * m)
+        total = np.zeros(n * m)
         for _ in range(max_steps):
-            obs, reward, terminated, truncated, info = batch.step(agent.greedy_batch(obs))
+            actions = np.concatenate([agent.greedy_batch(obs[i * n:(i + 1) * n])
+                                      for i, agent in enumerate(agents)])
+            obs, reward, terminated, truncated, info = batch.step(actions)
             steps += ~done
-            total += float(np.sum(np.where(done, 0.0, reward)))
+            total += np.where(done, 0.0, reward)
             docked |= np.asarray(info['docked'], dtype=bool) & ~done
             done |= np.asarray(terminated, dtype=bool) | np.asarray(truncated, dtype=bool)
             if done.all():
                 break
+        docked, steps, total = (x.reshape(m, n) for x in (docked, steps, total))
     else:
-        docked = np.zeros(n, dtype=bool)
-        steps = np.zeros(n)
-        total = 0.0
-        for i in range(n):
-            obs, _ = env.reset(seed=seed if i == 0 else None)
-            for _ in range(max_steps):
-                obs, reward, terminated, truncated, info = env.step(agent.greedy(obs))
-                steps[i] += 1
-                total += float(reward)
-                if terminated or truncated:
-                    docked[i] = bool(info.get('docked', False))
-                    break
-    to_goal = float(steps[docked].mean()) if docked.any() else math.nan
-    return float(docked.mean()), total / max(steps.sum(), 1.0), to_goal
+        docked = np.zeros((m, n), dtype=bool)
+        steps = np.zeros((m, n))
+        total = np.zeros((m, n))
+        for j, agent in enumerate(agents):
+            for i in range(n):
+                obs, _ = env.reset(seed=seeds[j] if i == 0 else None)
+                for _ in range(max_steps):
+                    obs, reward, terminated, truncated, info = env.step(agent.greedy(obs))
+                    steps[j, i] += 1
+                    total[j, i] += float(reward)
+                    if terminated or truncated:
+                        docked[j, i] = bool(info.get('docked', False))
+                        break
+    out = []
+    for j in range(m):
+        to_goal = float(steps[j][docked[j]].mean()) if docked[j].any() else math.nan
+        out.append((float(docked[j].mean()), float(total[j].sum()) / max(steps[j].sum(), 1.0),
+                    to_goal))
+    return out
 
 
 def run_one(config: ExperimentConfig, algorithm: str, seed: int) -> RunResult:
     """Learn with one algorithm on one seed, evaluating as the protocol says."""
-    start = time.perf_counter()
+    return run_group(config, algorithm, (seed,))[0]
+
+
+def run_group(config: ExperimentConfig, algorithm: str, seeds: Sequence[int]
+              ) -> list[RunResult]:
+    """Learn with one algorithm on several seeds side by side, evaluating them together.
+
+    Each seed has its own env, agent and generators, as run alone; between evaluation points
+    every seed learns its eval_every trials, then all are evaluated in one batch
+    (evaluate_agents). Evaluation starts come from the evaluation point and the group's seeds
+    only, so every algorithm meets the same starts (common random numbers).
+    """
     factory = load_factory(config.env)
     kwargs = dict(config.env_kwargs)
-    env = factory(**kwargs)
-    eval_env = env if hasattr(env, 'batch') else factory(**kwargs)
-    low, high = state_bounds(env, config.state_low, config.state_high)
-    overrides = {f: v for a, f, v in config.params if a == algorithm}
-    rng = np.random.default_rng(_seed_of('agent', algorithm, seed))
-    agent = make_agent(algorithm, low, high, int(getattr(env, 'n_actions', 2)), rng,
-                       **overrides)
-    result = RunResult(algorithm, seed, [], [], [], [], 0.0)
+    envs, agents, results, elapsed = [], [], [], []
+    eval_env = None
+    for seed in seeds:
+        start = time.perf_counter()
+        env = factory(**kwargs)
+        if eval_env is None:
+            eval_env = env if hasattr(env, 'batch') else factory(**kwargs)
+        low, high = state_bounds(env, config.state_low, config.state_high)
+        overrides = {f: v for a, f, v in config.params if a == algorithm}
+        rng = np.random.default_rng(_seed_of('agent', algorithm, seed))
+        # The task's reward function, when the env declares one (dock_sim: Table IV's).
+        agent = make_agent(algorithm, low, high, int(getattr(env, 'n_actions', 2)), rng,
+                           getattr(env, 'reward_model', None), **overrides)
+        envs.append(env)
+        agents.append(agent)
+        results.append(RunResult(algorithm, seed, [], [], [], [], 0.0))
+        elapsed.append(time.perf_counter() - start)
 
     def record(trials: int) -> None:
-        metrics = evaluate(eval_env, agent, config.eval_trials, _seed_of('eval', seed, trials),
-                           config.max_steps)
-        result.trials.append(trials)
-        for series, value in zip((result.success, result.reward_per_step,
-                                  result.steps_to_goal), metrics):
-            series.append(value)
+        start = time.perf_counter()
+        eval_seeds = ([_seed_of('eval', seeds[0], trials)] if len(seeds) == 1 else
+                      [_seed_of('eval', tuple(seeds), trials)])
+        if not hasattr(eval_env, 'batch'):
+            eval_seeds = [_seed_of('eval', s, trials) for s in seeds]
+        metrics = evaluate_agents(eval_env, agents, config.eval_trials, eval_seeds,
+                                  config.max_steps)
+        share = (time.perf_counter() - start) / len(seeds)
+        for i, (result, values) in enumerate(zip(results, metrics)):
+            result.trials.append(trials)
+            for series, value in zip((result.success, result.reward_per_step,
+                                      result.steps_to_goal), values):
+                series.append(value)
+            elapsed[i] += share
 
     record(0)
-    env_seed = _seed_of('env', seed)
-    for trial in range(1, config.trials + 1):
-        obs, _ = env.reset(seed=env_seed if trial == 1 else None)
-        for step in range(config.max_steps):
-            action = agent.act(obs)
-            next_obs, reward, terminated, truncated, _ = env.step(action)
-            truncated = bool(truncated) or step == config.max_steps - 1
-            agent.observe(obs, action, reward, next_obs, terminated, truncated)
-            obs = next_obs
-            if terminated or truncated:
-                break
-        agent.end_trial()
-        if trial % config.eval_every == 0:
-            record(trial)
-    result.seconds = time.perf_counter() - start
-    return result
+    env_seeds = [_seed_of('env', seed) for seed in seeds]
+    for first in range(1, config.trials + 1, config.eval_every):
+        last = min(first + config.eval_every - 1, config.trials)
+        for i, (env, agent) in enumerate(zip(envs, agents)):
+            start = time.perf_counter()
+            for trial in range(first, last + 1):
+                learn_trial(config, env, agent, env_seeds[i] if trial == 1 else None)
+            elapsed[i] += time.perf_counter() - start
+        if last % config.eval_every == 0:
+            record(last)
+    for result, seconds in zip(results, elapsed):
+        result.seconds = seconds
+    return results
 
 
-def _run_task(task: tuple[ExperimentConfig, str, int]) -> RunResult:
-    return run_one(*task)
+def learn_trial(config: ExperimentConfig, env: Any, agent: Any, seed: int | None) -> None:
+    """One learning trial: act, observe every transition, end the trial."""
+    obs, _ = env.reset(seed=seed)
+    for step in range(config.max_steps):
+        action = agent.act(obs)
+        next_obs, reward, terminated, truncated, _ = env.step(action)
+        truncated = bool(truncated) or step == config.max_steps - 1
+        agent.observe(obs, action, reward, next_obs, terminated, truncated)
+        obs = next_obs
+        if terminated or truncated:
+            break
+    agent.end_trial()
+
+
+def _run_task(task: tuple[ExperimentConfig, str, tuple[int, ...]]) -> list[RunResult]:
+    return run_group(*task)
 
 
 def trials_to(trials: Sequence[int], mean: Sequence[float], level: float) -> int | None:
@@ -330,7 +394,10 @@ def run_experiment(config: ExperimentConfig, jobs: int | None = None,
                    progress: Callable[[int, int, RunResult], None] | None = None
                    ) -> tuple[dict[str, Any], list[RunResult]]:
     """Every (algorithm, seed) run, in a pool of `jobs` processes; (summary, runs)."""
-    tasks = [(config, a, s) for a in config.algorithms for s in range(config.seeds)]
+    size = config.eval_group
+    groups = [tuple(range(i, min(i + size, config.seeds))) for i in range(0, config.seeds, size)]
+    tasks = [(config, a, g) for a in config.algorithms for g in groups]
+    total = len(config.algorithms) * config.seeds
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(tasks)))
     results: list[RunResult] = []
     if jobs == 1:
@@ -340,10 +407,11 @@ def run_experiment(config: ExperimentConfig, jobs: int | None = None,
         pool = multiprocessing.get_context('fork').Pool(jobs)
         iterator = pool.imap_unordered(_run_task, tasks)
     try:
-        for result in iterator:
-            results.append(result)
-            if progress:
-                progress(len(results), len(tasks), result)
+        for group in iterator:
+            for result in group:
+                results.append(result)
+                if progress:
+                    progress(len(results), total, result)
     finally:
         if pool is not None:
             pool.close()
@@ -378,6 +446,8 @@ def parse_args(argv: Sequence[str] | None) -> tuple[ExperimentConfig, argparse.N
     p.add_argument('--eval-trials', type=int, default=100, help='greedy trials per evaluation')
     p.add_argument('--out', default='results/experiment', help='output directory')
     p.add_argument('--jobs', type=int, default=None, help='worker processes (default: all cores)')
+    p.add_argument('--eval-group', type=int, default=10,
+                   help='seeds of a learner run in one process and evaluated in one batch')
     p.add_argument('--param', action='append', default=[], metavar='ALGO.FIELD=VALUE',
                    help='hyperparameter override, e.g. lspi.basis=poly (repeatable)')
     p.add_argument('--state-low', help='comma-separated lower state bounds, if the env has none')
@@ -406,6 +476,7 @@ def parse_args(argv: Sequence[str] | None) -> tuple[ExperimentConfig, argparse.N
     config = ExperimentConfig(
         env=args.env, env_kwargs=tuple(env_kwargs), algorithms=tuple(names), seeds=args.seeds,
         trials=args.trials, eval_every=args.eval_every, eval_trials=args.eval_trials,
+        eval_group=args.eval_group,
         params=tuple(params), state_low=_floats(args.state_low),
         state_high=_floats(args.state_high))
     return config, args

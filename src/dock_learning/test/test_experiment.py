@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import pathlib
@@ -12,7 +13,8 @@ import sys
 import numpy as np
 import pytest
 
-from dock_learning.experiment import main, RunResult, summarize, trials_to
+from dock_learning.experiment import (evaluate, evaluate_agents, ExperimentConfig, main,
+                                      run_group, run_one, RunResult, summarize, trials_to)
 
 HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
@@ -121,3 +123,65 @@ def test_installed_executable_runs(tmp_path) -> None:
     assert result.returncode == 0, result.stderr
     check_summary(tmp_path / 'summary.json', ['q_learning'], 2)
     assert 'q_learning' in result.stdout
+
+
+def test_the_runner_gives_the_envs_reward_model_to_the_learners_that_take_it(
+        toy_on_path, monkeypatch) -> None:
+    """lspi_plus on an env that declares its reward function gets it; lspi does not."""
+    import toy_env
+    from dock_learning import experiment
+    seen = []
+    real = experiment.make_agent
+
+    def spy(name, low, high, n_actions, rng, reward_model=None, **overrides):
+        agent = real(name, low, high, n_actions, rng, reward_model, **overrides)
+        seen.append((name, reward_model, getattr(agent, 'reward_model', None)))
+        return agent
+
+    monkeypatch.setattr(experiment, 'make_agent', spy)
+    toy_env.CALLS.clear()
+    config = ExperimentConfig(env='toy_env:make_env', env_kwargs=(('rewards', True),),
+                              algorithms=('lspi_plus', 'lspi'), trials=3, eval_trials=5,
+                              params=(('lspi_plus', 'grid_points', (11, 11)),))
+    result = run_one(config, 'lspi_plus', 0)
+    run_one(config, 'lspi', 0)
+    assert seen[0][1] is toy_env.reward_model and seen[0][2] is toy_env.reward_model
+    assert seen[1][0] == 'lspi' and seen[1][1] is toy_env.reward_model
+    assert toy_env.CALLS, 'the planner never asked the reward function'
+    # Without the declaration the same learner falls back to learning the outcomes.
+    plain = dataclasses.replace(config, env_kwargs=())
+    seen.clear()
+    run_one(plain, 'lspi_plus', 0)
+    assert seen[0][1] is None and seen[0][2] is None
+    assert result.trials == [0]
+
+
+def test_grouped_evaluation_keeps_each_agents_metrics_apart() -> None:
+    """Agents evaluated in one batch get their own success; a group of one is evaluate()."""
+    import dock_sim
+    from dock_sim.ceiling import toward_square
+
+    class Fixed:
+        def __init__(self, policy):
+            self.greedy_batch = policy
+
+    env = dock_sim.make_env()
+    toward = Fixed(toward_square)
+    left = Fixed(lambda obs: np.zeros(len(obs), dtype=np.int64))
+    (s_toward, _, steps), (s_left, _, _) = evaluate_agents(env, [toward, left], 200, [7], 100)
+    assert s_toward > 0.8 and s_left < 0.2 and 10 < steps < 30
+    assert evaluate_agents(env, [toward], 50, [3], 100)[0] == evaluate(env, toward, 50, 3, 100)
+
+
+def test_a_group_of_seeds_learns_as_each_seed_alone(toy_on_path) -> None:
+    """Seeds in a group keep their own env, agent and generators.
+
+    Seed 1's curve is the same alone and beside seed 0 (an env without batch() evaluates each
+    agent from its own seed).
+    """
+    config = ExperimentConfig(env='toy_env:make_env', algorithms=('q_learning',), trials=10,
+                              eval_trials=4)
+    alone = run_one(config, 'q_learning', 1)
+    grouped = run_group(config, 'q_learning', (0, 1))[1]
+    assert grouped.seed == 1 and grouped.trials == alone.trials == [0, 5, 10]
+    assert grouped.success == alone.success

@@ -15,10 +15,13 @@ class ToyEnv:
 
     n_actions = 2
 
-    def __init__(self, bounds: bool = True, seed: int | None = None) -> None:
+    def __init__(self, bounds: bool = True, seed: int | None = None,
+                 rewards: bool = False) -> None:
         if bounds:
             self.observation_low = np.array([-0.5, 0.0])
             self.observation_high = np.array([0.5, 1.0])
+        if rewards:
+            self.reward_model = reward_model
         self.rng = np.random.default_rng(seed)
         self.state = np.zeros(2)
 
@@ -39,6 +42,21 @@ class ToyEnv:
             return self.state.copy(), 10.0 if docked else -5.0, True, False, {
                 'docked': docked, 'outcome': 'docked' if docked else 'missed'}
         return self.state.copy(), -0.1, False, False, {'docked': False, 'outcome': 'running'}
+
+
+CALLS: list[int] = []
+"""How many states each call of reward_model judged (tests check the runner passes it on)."""
+
+
+def reward_model(next_obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The toy task's reward function, as `rewards=True` declares it: (reward, terminated)."""
+    offset, distance = np.asarray(next_obs, dtype=float).reshape(-1, 2).T
+    CALLS.append(len(offset))
+    left = np.abs(offset) > 0.5
+    arrived = ~left & (distance <= 1e-9)
+    docked = arrived & (np.abs(offset) <= 0.15)
+    terminated = left | arrived
+    return np.where(docked, 10.0, np.where(terminated, -5.0, -0.1)), terminated
 
 
 def make_env(**kwargs) -> ToyEnv:
