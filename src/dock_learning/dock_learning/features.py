@@ -51,12 +51,21 @@ class Grid:
                               f'the {self.low.size} state dimensions')
         self.step = (self.high - self.low) / (self.points - 1)
         self.n_cells = int(np.prod(self.points))
+        self._dims = list(zip(self.low.tolist(), self.step.tolist(),
+                              (self.points - 1).tolist(), self.points.tolist()))
 
     def index(self, states: np.ndarray) -> np.ndarray:
         """Flat cell index of each state, the first dimension varying slowest."""
         i = np.rint((np.atleast_2d(states) - self.low) / self.step).astype(np.int64)
         i = np.clip(i, 0, self.points - 1)
         return np.ravel_multi_index(tuple(i.T), tuple(self.points))
+
+    def index_one(self, state: np.ndarray) -> int:
+        """index() of one state, in plain Python (numpy's per-call cost dominates one state)."""
+        flat = 0
+        for x, (low, step, top, points) in zip(state.tolist(), self._dims):
+            flat = flat * points + min(max(round((x - low) / step), 0), top)
+        return flat
 
     def centres(self) -> np.ndarray:
         """The sample point of every cell, (n_cells, d), in the order of index()."""

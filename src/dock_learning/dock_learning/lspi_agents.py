@@ -106,14 +106,26 @@ class Lspi(Agent):
         self.w = np.zeros(n_actions * self.k)  # the paper's zero initial weights
         self.samples = SampleStore(self.low.size, self.k)
         self.iterations = 0
+        self._psi_key: bytes | None = None
+        self._psi = np.zeros(self.k)
 
     def q_values(self, states: np.ndarray) -> np.ndarray:
         return self.basis(states) @ self.w.reshape(self.n_actions, self.k).T
 
+    def psi_one(self, obs: np.ndarray) -> np.ndarray:
+        """psi(obs) of one state, remembered: a step's next state is the next act()'s state."""
+        key = obs.tobytes()
+        if key != self._psi_key:
+            self._psi_key, self._psi = key, self.basis(obs[None])[0]
+        return self._psi
+
+    def exploration_scores(self, obs: np.ndarray) -> np.ndarray:
+        return self.w.reshape(self.n_actions, self.k) @ self.psi_one(obs)
+
     def learn(self, obs, action, reward, next_obs, terminated, truncated) -> None:
-        psi = self.basis(np.stack([obs, next_obs]))
+        psi = self.psi_one(obs)
         self.samples.add(s=obs, a=action, r=reward, s_next=next_obs, absorbing=terminated,
-                         psi=psi[0], psi_next=psi[1])
+                         psi=psi, psi_next=self.psi_one(next_obs))
 
     def end_trial(self) -> None:
         super().end_trial()

@@ -86,13 +86,26 @@ def lspi(psi: np.ndarray, actions: np.ndarray, rewards: np.ndarray, psi_next: np
          max_iterations: int, ridge: float, weights: np.ndarray | None = None) -> LspiResult:
     """Policy iteration (Lagoudakis & Parr 2003): LSTDQ, then greedy improvement, repeated."""
     w = w0
+    n_features = psi.shape[1]
     # Only phi(s', pi(s')) changes with the policy: the rest of Eqs. 7-8 is computed once.
     phi = block_features(psi, actions, n_actions)
     lhs_t = np.ascontiguousarray((phi if weights is None else phi * weights[:, None]).T)
     G0, b = lhs_t @ phi, lhs_t @ rewards
+    # The block (a, a') of sum phi(s,a) phi(s',pi(s'))^T sums psi(s) psi(s')^T over the samples
+    # with action a and pi(s') = a': one k x k product per block, not a (|A|k)^2 one.
+    lhs = psi if weights is None else psi * weights[:, None]
+    live = ~np.asarray(absorbing, dtype=bool)
+    by_action = [np.flatnonzero((actions == a) & live) for a in range(n_actions)]
+    lhs_a = [np.ascontiguousarray(lhs[i].T) for i in by_action]
+    next_a = [psi_next[i] for i in by_action]
     for i in range(1, max_iterations + 1):
-        pi = greedy_actions(psi_next, w, n_actions)
-        G = G0 - gamma * (lhs_t @ _next_features(psi_next, pi, absorbing, n_actions))
+        G = G0.copy()
+        for a in range(n_actions):
+            pi = greedy_actions(next_a[a], w, n_actions)
+            for a2 in range(n_actions):
+                sel = pi == a2
+                G[a * n_features:(a + 1) * n_features, a2 * n_features:(a2 + 1) * n_features] \
+                    -= gamma * (lhs_a[a][:, sel] @ next_a[a][sel])
         w_new = solve(G, b, ridge)
         converged = np.linalg.norm(w_new - w) < tol
         w = w_new

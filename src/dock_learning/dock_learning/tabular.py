@@ -82,13 +82,17 @@ class QLearning(Agent):
         return self.q[self.grid.index(states)]
 
     def cell(self, obs: np.ndarray) -> int:
-        return int(self.grid.index(obs)[0])
+        return self.grid.index_one(obs)
+
+    def exploration_scores(self, obs: np.ndarray) -> np.ndarray:
+        return self.q[self.cell(obs)]
 
     def target(self, reward: float, next_cell: int, terminated: bool) -> float:
         """Return r + gamma max_a Q(s', a), without the bootstrap at an absorbing state."""
         if terminated:
             return reward
-        return reward + self.config.gamma * self.q[next_cell].max()
+        # max() of a short Python list: numpy's ndarray.max costs microseconds per call.
+        return reward + self.config.gamma * max(self.q[next_cell].tolist())
 
     def update(self, cell: int, action: int, reward: float, next_cell: int,
                terminated: bool) -> None:
@@ -162,6 +166,35 @@ class DynaQPS(DynaQ):
     def __init__(self, config: DynaQPSConfig, low, high, n_actions, rng) -> None:
         super().__init__(config, low, high, n_actions, rng)
         self.priority = np.zeros((self.grid.n_cells, n_actions))
+        self._predecessors: dict[int, set[int]] | None = None
+
+    def predecessors(self, cell: int) -> list[int]:
+        """Flat pairs whose model leads to cell and does not terminate, ascending.
+
+        The same pairs as a scan of the model would find, kept as an index rebuilt from the
+        model arrays when needed (after a load) and updated by remember().
+        """
+        if self._predecessors is None:
+            self._predecessors = {}
+            for flat in np.flatnonzero(self.model_seen & ~self.model_terminated):
+                self._predecessors.setdefault(int(self.model_next.flat[flat]), set()).add(
+                    int(flat))
+        return sorted(self._predecessors.get(cell, ()))
+
+    def remember(self, cell: int, action: int, reward: float, next_cell: int,
+                 terminated: bool) -> None:
+        index = self._predecessors
+        if index is not None:
+            flat = cell * self.n_actions + action
+            if self.model_seen[cell, action] and not self.model_terminated[cell, action]:
+                index[int(self.model_next[cell, action])].discard(flat)
+            if not terminated:
+                index.setdefault(next_cell, set()).add(flat)
+        super().remember(cell, action, reward, next_cell, terminated)
+
+    def set_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
+        super().set_state_arrays(arrays)
+        self._predecessors = None
 
     def push(self, cell: int, action: int, reward: float, next_cell: int,
              terminated: bool) -> None:
@@ -175,17 +208,15 @@ class DynaQPS(DynaQ):
         self.remember(cell, action, reward, next_cell, terminated)
         self.push(cell, action, reward, next_cell, terminated)
         for _ in range(self.config.planning_steps):
-            flat = int(np.argmax(self.priority))
+            flat = int(self.priority.argmax())
             if self.priority.flat[flat] <= 0:
                 break
             self.priority.flat[flat] = 0.0
             s, a = divmod(flat, self.n_actions)
             self.model_update(s, a)
             # Predecessors: pairs the model predicts lead to s (and do not end there).
-            preds = np.flatnonzero(self.model_seen & (self.model_next == s)
-                                   & ~self.model_terminated)
-            for pred in preds:
-                ps, pa = divmod(int(pred), self.n_actions)
+            for pred in self.predecessors(s):
+                ps, pa = divmod(pred, self.n_actions)
                 self.push(ps, pa, self.model_reward[ps, pa], s, False)
 
     def state_arrays(self) -> dict[str, np.ndarray]:

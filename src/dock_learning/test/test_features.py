@@ -63,3 +63,12 @@ def test_bad_bounds_are_refused() -> None:
     """A box with high <= low is a configuration error."""
     with pytest.raises(ConfigError, match='high > low'):
         make_basis('rbf', HIGH, LOW)
+
+
+def test_index_one_is_index_for_a_single_state() -> None:
+    """The plain-Python index of one state agrees with the batch index, edges and ties too."""
+    grid = Grid(LOW, HIGH, (17, 16))
+    rng = np.random.default_rng(0)
+    states = np.concatenate([rng.uniform(LOW - 0.5, HIGH + 0.5, (500, 2)), grid.centres(),
+                             grid.centres() + grid.step / 2])
+    assert [grid.index_one(s) for s in states] == grid.index(states).tolist()

@@ -102,3 +102,23 @@ def test_greedy_ignores_the_exploration_bonus() -> None:
         a.observe(cell(0), 0, 1.0, cell(8), terminated=True)
     assert a.greedy(cell(0)) == 0
     assert a.act(cell(0)) == 1
+
+
+def test_prioritized_sweeping_predecessors_are_the_models_own() -> None:
+    """The predecessor index equals a scan of the model, after updates and after a reload."""
+    a = agent('dyna_q_ps')
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        s = rng.integers(9)
+        a.observe(cell(s), int(rng.integers(2)), -1.0, cell(rng.integers(9)),
+                  bool(rng.random() < 0.2))
+
+    def scan(s: int) -> list[int]:
+        return np.flatnonzero(a.model_seen & (a.model_next == s)
+                              & ~a.model_terminated).tolist()
+
+    assert all(a.predecessors(s) == scan(s) for s in range(9))
+    a.set_state_arrays(a.state_arrays())
+    a.model_terminated[:] = False
+    a.set_state_arrays(a.state_arrays())
+    assert all(a.predecessors(s) == scan(s) for s in range(9))
