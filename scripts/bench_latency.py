@@ -2,10 +2,10 @@
 
 sim_node (real time, camera at 30 Hz), perception_node and learner_node (LSPI+, stamped
 commands, a decision every 0.1 s so that many are measured) run as separate processes. A probe
-takes the images too and notes when each arrives; learner_node stamps each new command with
-the stamp of the image it decided on, so the latency of a decision is the command's arrival
-minus that image's arrival, both on this machine's monotonic clock: perception, learning and
-two DDS hops. Prints a table, writes results/bench/latency.json.
+takes the images too; learner_node stamps each new command with the stamp of the image it
+decided on, so the latency of a decision is when the command reached the probe minus when
+that image reached it, both as DDS received them (so the probe's own queue does not count):
+perception, learning and two DDS hops. Prints a table, writes results/bench/latency.json.
 """
 
 from __future__ import annotations
@@ -13,7 +13,6 @@ from __future__ import annotations
 import pathlib
 import sys
 import tempfile
-import time
 
 import numpy as np
 from geometry_msgs.msg import TwistStamped
@@ -44,15 +43,15 @@ def main() -> int:
     latencies: list[float] = []
     seen: set[tuple[int, int]] = set()
 
-    def on_image(msg: Image) -> None:
-        arrivals[(msg.header.stamp.sec, msg.header.stamp.nanosec)] = time.monotonic()
+    def on_image(msg: Image, info: dict) -> None:
+        arrivals[(msg.header.stamp.sec, msg.header.stamp.nanosec)] = info['received_timestamp']
 
-    def on_cmd(msg: TwistStamped) -> None:
+    def on_cmd(msg: TwistStamped, info: dict) -> None:
         key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         if key in seen or key not in arrivals:
             return
         seen.add(key)
-        latencies.append(time.monotonic() - arrivals[key])
+        latencies.append((info['received_timestamp'] - arrivals[key]) * 1e-9)
 
     probe.node.create_subscription(Image, 'camera/image_raw', on_image, qos_profile_sensor_data)
     probe.node.create_subscription(TwistStamped, 'cmd_vel', on_cmd, 100)

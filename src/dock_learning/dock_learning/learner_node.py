@@ -38,7 +38,7 @@ _NODE_PARAMS = {
     'cmd_rate_hz': (10.0, 'How often the current command is sent (ROS clock).'),
     'stamped': (False, 'Publish cmd_vel as geometry_msgs/TwistStamped instead of Twist.'),
     'base_frame_id': ('base_link', 'frame_id of stamped commands and trial events.'),
-    'max_decision_age_s': (0.1, 'Decide only on an observation published at most this long ago '
+    'max_decision_age_s': (0.05, 'Decide only on an observation published at most this long ago '
                                 '(wall clock): after a long policy update, queued ones are '
                                 'skipped.'),
 }
@@ -110,6 +110,9 @@ class LearnerNode(Node):
             self._on_command()
         else:
             self._publish(events)
+            if events:
+                self._on_command()
+        self.trials.update()
 
     def _on_decision(self) -> None:
         self._decision_due = True
@@ -118,6 +121,7 @@ class LearnerNode(Node):
         (speed, turn_rate), events = self.trials.command(self._now_s())
         self._publish(events)
         self._send(speed, turn_rate)
+        self.trials.update()
 
     def _send(self, speed: float, turn_rate: float) -> None:
         twist = Twist()
@@ -145,9 +149,10 @@ class LearnerNode(Node):
                     f'{event.steps} steps, return {event.total_reward:.1f}')
 
     def shut_down(self) -> None:
-        """Stop the robot (while the context still allows it) and close the journal."""
+        """Stop the robot (while the context still allows it), checkpoint, close the journal."""
         if rclpy.ok(context=self.context):
             self._send(0.0, 0.0)
+        self.trials.update()
         if self.trials.checkpoint is not None:
             self.trials.checkpoint.close()
 

@@ -9,7 +9,9 @@ counts as leaving it), at the step limit, or interrupted when observations stop 
 Rewards come from the perceptions alone, as on the real robot (Table IV).
 
 Nothing is lost: every learning transition is appended to a journal, flushed and synced, before
-the agent learns from it; the agent and the trial log are written atomically after each trial.
+the agent learns from it; the agent and the trial log are written atomically after each trial
+(by `update()`, which the next decision makes if the caller has not: a caller sends the stop
+first, then lets the policy update run).
 A learner restarted on the same checkpoint folder replays the journal's transitions the saved
 agent had not yet seen, so a kill -9 at any moment loses no sample.
 """
@@ -178,6 +180,8 @@ class OnlineTrials:
         self._return = 0.0
         self._lost = 0
         self._learning = True
+        self._update_pending = False
+        self._checkpoint_pending = False
         if checkpoint is not None:
             self._replay_journal()
 
@@ -234,6 +238,7 @@ class OnlineTrials:
 
     def decide(self, t: float) -> list[TrialEvent]:
         """Make the decision of the control period that starts at t."""
+        self.update()
         c = self.config
         events: list[TrialEvent] = []
         fresh = self._fresh(t)
@@ -328,14 +333,17 @@ class OnlineTrials:
 
     def _end(self, t: float, outcome: Outcome, reward: float | None,
              next_obs: np.ndarray | None, terminated: bool) -> list[TrialEvent]:
-        """Close the trial: the last transition (if any), policy update, log, checkpoint."""
+        """Close the trial: the last transition (if any) and the log; the robot stops.
+
+        The policy update and the checkpoint wait for update(), so a caller can send the stop
+        first: the update can take longer than a control period.
+        """
         if reward is not None and next_obs is not None and outcome != Outcome.INTERRUPTED:
             self._steps += 1
             self._learn(next_obs, reward, terminated, not terminated)
             self._return += reward
         if self._learning:
-            if self._steps:
-                self.agent.end_trial()
+            self._update_pending = bool(self._steps)
             self.learning_trials += 1
         elif self._evaluations_left:
             self._evaluations_left -= 1
@@ -343,10 +351,17 @@ class OnlineTrials:
         self.log.append({'trial': self.trial, 'outcome': outcome.name.lower(),
                          'steps': self._steps, 'return': self._return,
                          'learning': self._learning, 'end_time_s': t})
-        if self.checkpoint is not None:
-            if self._learning:
-                self.agent.save(self.checkpoint.agent_path)
-            self.checkpoint.write_trials(self.log)
+        self._checkpoint_pending = True
         self._phase, self._command, self._ended_t = _Phase.WAITING, (0.0, 0.0), t
         self._state = None
         return [event]
+
+    def update(self) -> None:
+        """Make the policy update of the trial that ended, and write the checkpoint."""
+        if self._update_pending:
+            self.agent.end_trial()
+        if self._checkpoint_pending and self.checkpoint is not None:
+            if self._update_pending:
+                self.agent.save(self.checkpoint.agent_path)
+            self.checkpoint.write_trials(self.log)
+        self._update_pending = self._checkpoint_pending = False

@@ -33,7 +33,7 @@ def run_to_goal(trials: OnlineTrials, t0: float, steps: int = 3) -> tuple[float,
 
 
 def test_a_trial_starts_on_sight_and_docks_with_the_goal_reward() -> None:
-    """Seeing the square starts a trial; arriving with |alpha| <= 5 deg docks with +100."""
+    """Seeing the square starts a trial; docking gives +100; the update follows the stop."""
     trials = OnlineTrials(agent(), CONFIG)
     t, events = run_to_goal(trials, 10.0)
     started, ended = events[0], events[-1]
@@ -41,8 +41,10 @@ def test_a_trial_starts_on_sight_and_docks_with_the_goal_reward() -> None:
     assert ended.outcome == Outcome.DOCKED
     assert ended.steps == 3
     assert ended.total_reward == pytest.approx(2 * -1.0 + 100.0)
-    assert trials.agent.steps == 3 and trials.agent.trials == 1
     assert trials.command(t)[0] == (0.0, 0.0)
+    assert trials.agent.steps == 3 and trials.agent.trials == 0, 'the update waits for update()'
+    trials.update()
+    assert trials.agent.trials == 1
 
 
 def test_actions_become_turn_commands_at_the_forward_speed() -> None:
@@ -123,6 +125,7 @@ def test_evaluation_trials_follow_every_few_learning_trials() -> None:
         t, events = run_to_goal(trials, t + 1.0)
         learned.append(events[-1].learning)
     assert learned == [True, True, False, False, True]
+    trials.update()
     assert trials.agent.trials == 3
 
 
