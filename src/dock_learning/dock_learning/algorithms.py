@@ -22,7 +22,7 @@ ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
     # Learns the dynamics only; the task's reward function comes from the env when it has one.
     'lspi_plus': (ModelLspiPlus, ModelLspiPlusConfig()),
     # Less random exploration than the paper's 0.4: random turns make the robot drift off.
-    'lspi': (Lspi, LspiConfig(epsilon=0.1)),
+    'lspi': (Lspi, LspiConfig(epsilon=0.1, late_trials=50)),
     'q_learning': (QLearning, QLearningConfig()),
     'dyna_q': (DynaQ, DynaQConfig()),
     'dyna_q_ps': (DynaQPS, DynaQPSConfig()),
@@ -34,7 +34,7 @@ ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
     # The learned local model learning the outcomes too (the previous lspi_plus).
     'lspi_plus_learned': (ModelLspiPlus, ModelLspiPlusConfig(
         neighbours=4, dynamics='mean', known_rewards=False, bootstrap=True,
-        late_trials=10 ** 9)),
+        dense_trials=20, late_trials=None)),
 }
 """name -> (agent class, default configuration)."""
 

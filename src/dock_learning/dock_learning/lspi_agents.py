@@ -41,7 +41,11 @@ class LspiConfig:
     dense_trials: int = 20
     """Policy iteration after every one of the first this many trials ..."""
     update_interval: int = 5
-    """... then after every update_interval-th trial (1: after every trial, as the paper)."""
+    """... then after every update_interval-th trial (1: after every trial, as the paper) ..."""
+    late_trials: int | None = None
+    """... until this many trials (None: for ever), then ..."""
+    late_interval: int = 25
+    """... after every late_interval-th trial, when a few more trials barely move the weights."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.gamma < 1:
@@ -52,8 +56,8 @@ class LspiConfig:
             raise ConfigError(f'max_iterations must be >= 1, got {self.max_iterations}')
         if self.ridge < 0 or self.tol <= 0:
             raise ConfigError('ridge must be >= 0 and tol > 0')
-        if self.update_interval < 1:
-            raise ConfigError(f'update_interval must be >= 1, got {self.update_interval}')
+        if self.update_interval < 1 or self.late_interval < 1:
+            raise ConfigError('update_interval and late_interval must be >= 1')
 
 
 class SampleStore:
@@ -130,7 +134,9 @@ class Lspi(Agent):
     def end_trial(self) -> None:
         super().end_trial()
         c = self.config
-        due = self.trials <= c.dense_trials or self.trials % c.update_interval == 0
+        late = c.late_trials is not None and self.trials > c.late_trials
+        due = self.trials <= c.dense_trials or self.trials % (
+            c.late_interval if late else c.update_interval) == 0
         if self.samples.n and due:
             self.improve()
 

@@ -58,12 +58,12 @@ class ModelLspiPlusConfig:
     """Value iteration stops when no value moves by more than this."""
     max_sweeps: int = 500
     """Cap on value-iteration sweeps per planning."""
-    dense_trials: int = 20
+    dense_trials: int = 10
     """Plan after every one of the first this many trials ..."""
     plan_interval: int = 5
     """... and after every plan_interval-th trial from then on, when the model changes little,"""
-    late_trials: int = 50
-    """... until this many trials; after that ..."""
+    late_trials: int | None = 50
+    """... until this many trials (None: for ever); after that ..."""
     late_interval: int = 25
     """... after every late_interval-th trial, when a few more trials barely move it."""
     bootstrap: bool = False
@@ -194,7 +194,7 @@ class ModelLspiPlus(Agent):
     def end_trial(self) -> None:
         super().end_trial()
         c = self.config
-        late = self.trials > c.late_trials
+        late = c.late_trials is not None and self.trials > c.late_trials
         due = self.trials <= c.dense_trials or self.trials % (
             c.late_interval if late else c.plan_interval) == 0
         if self.samples.n and due:

@@ -103,3 +103,17 @@ def test_bad_transitions_are_refused(name: str) -> None:
     with pytest.raises(SampleError, match=r'shape \(n, 2\)'):
         agent.greedy_batch(s)
     assert agent.steps == 0
+
+
+def test_lspi_updates_on_its_schedule(monkeypatch) -> None:
+    """LSPI improves after every dense trial, every update_interval-th, then every late one."""
+    agent = make_agent('lspi', LOW, HIGH, 2, np.random.default_rng(0), dense_trials=2,
+                       update_interval=3, late_trials=6, late_interval=4)
+    improved = []
+    monkeypatch.setattr(agent, 'improve', lambda: improved.append(agent.trials))
+    for _ in range(13):
+        agent.observe(LOW, 0, -1.0, HIGH, True)
+        agent.end_trial()
+    assert improved == [1, 2, 3, 6, 8, 12]
+    assert make_agent('lspi_paper', LOW, HIGH, 2, np.random.default_rng(0)).config \
+        .late_trials is None

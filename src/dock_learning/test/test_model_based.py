@@ -55,15 +55,15 @@ def test_planning_solves_the_models_bellman_equations() -> None:
 
 
 def test_plans_on_the_documented_schedule(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Planning after each of the first dense_trials trials, then every plan_interval-th."""
+    """Planning after each of the first dense_trials, every plan_interval-th, then sparser."""
     agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), dense_trials=2,
-                       plan_interval=3, grid_points=(3, 3))
+                       plan_interval=3, late_trials=6, late_interval=4, grid_points=(3, 3))
     planned = []
     monkeypatch.setattr(agent, 'plan', lambda: planned.append(agent.trials))
-    for _ in range(7):
+    for _ in range(13):
         agent.observe(np.array([0.5, 0.5]), 0, -1.0, np.array([0.5, 0.4]), True)
         agent.end_trial()
-    assert planned == [1, 2, 3, 6]
+    assert planned == [1, 2, 3, 6, 8, 12]
 
 
 def test_grid_must_match_the_state_dimension() -> None:
