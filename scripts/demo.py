@@ -101,9 +101,9 @@ def write_results(out: pathlib.Path, monitor: Monitor, args: argparse.Namespace,
     fig.savefig(out / 'curve.png', dpi=120)
     plt.close(fig)
     if monitor.best_gif:
-        frames = [PilImage.fromarray(f) for f in monitor.best_gif[::2]]
+        frames = [PilImage.fromarray(f) for f in monitor.best_gif[::3]]
         frames[0].save(out / 'docking.gif', save_all=True, append_images=frames[1:],
-                       duration=100, loop=0)
+                       duration=150, loop=0)
     summary = {'algorithm': args.algorithm, 'target': args.target, 'reached': reached,
                'learning_trials': monitor.learning_done, 'wall_time_s': round(wall_s, 1),
                'real_time_factor': args.real_time_factor,

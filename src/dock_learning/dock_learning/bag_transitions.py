@@ -129,7 +129,7 @@ def learn_from_bag(path: str | os.PathLike, algorithm: str = 'lspi', seed: int =
                          f'{OBSERVATION}, {COMMAND} and {TRIAL})')
     low = np.array([-math.radians(c.alpha_limit_deg), 0.0])
     high = np.array([math.radians(c.alpha_limit_deg), c.distance_limit_m])
-    agent = make_agent(algorithm, low, high, 2, np.random.default_rng(seed))
+    agent = make_agent(algorithm, low, high, 2, np.random.default_rng(seed), c.reward_model)
     for t in transitions:
         agent.observe(t.obs, t.action, t.reward, t.next_obs, t.terminated, t.truncated)
     agent.end_trial()

@@ -77,7 +77,8 @@ class LearnerNode(Node):
         self.params = p
         low = np.array([-math.radians(config.alpha_limit_deg), 0.0])
         high = np.array([math.radians(config.alpha_limit_deg), config.distance_limit_m])
-        agent = make_agent(p.algorithm, low, high, 2, np.random.default_rng(p.seed))
+        agent = make_agent(p.algorithm, low, high, 2, np.random.default_rng(p.seed),
+                           config.reward_model)
         if p.checkpoint_dir:
             self.trials = OnlineTrials.resume(Checkpoint(p.checkpoint_dir), agent, config)
         else:

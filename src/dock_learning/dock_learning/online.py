@@ -30,6 +30,7 @@ import numpy as np
 
 from dock_learning.agent import Agent
 from dock_learning.algorithms import load_agent
+from dock_sim.world import task_reward
 
 __all__ = ['Checkpoint', 'Outcome', 'OnlineTrials', 'TrialConfig', 'TrialEvent']
 
@@ -85,6 +86,10 @@ class TrialConfig:
     """After this many learning trials, run evaluation trials (0: never)."""
     eval_trials: int = 10
     """Greedy trials per evaluation."""
+
+    def reward_model(self, next_obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The task's reward and termination at states (n, 2), for learners that plan with it."""
+        return task_reward(next_obs, self)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -189,8 +194,9 @@ class OnlineTrials:
     def resume(cls, checkpoint: Checkpoint, fresh_agent: Agent,
                config: TrialConfig | None = None) -> OnlineTrials:
         """Continue from a checkpoint folder, or start with fresh_agent if it holds none."""
-        agent = load_agent(checkpoint.agent_path) if checkpoint.agent_path.exists() \
-            else fresh_agent
+        config = config or TrialConfig()
+        agent = load_agent(checkpoint.agent_path, config.reward_model) \
+            if checkpoint.agent_path.exists() else fresh_agent
         return cls(agent, config, checkpoint)
 
     @property

@@ -26,7 +26,7 @@ import numpy as np
 
 __all__ = [
     'BatchDockEnv', 'DockEnv', 'LEFT', 'Outcome', 'RIGHT', 'WorldConfig', 'arc_poses',
-    'make_env', 'state_of',
+    'make_env', 'state_of', 'task_reward',
 ]
 
 LEFT = 0
@@ -135,18 +135,27 @@ class WorldConfig:
         """Table IV's reward and termination for arriving at states (n, 2): (reward, terminated).
 
         The task is the designer's, known before any learning: a model-based learner may use
-        it and learn only the dynamics. Arrival at or below the goal distance ends the trial,
-        docked if |alpha| is within the goal; beyond the state space's bounds it ends failed.
+        it and learn only the dynamics.
         """
-        alpha, distance = np.asarray(next_obs, dtype=float).reshape(-1, 2).T
-        arrived = distance <= self.goal_distance_m
-        docked = arrived & (np.abs(alpha) <= math.radians(self.goal_alpha_deg))
-        outside = (np.abs(alpha) > math.radians(self.alpha_limit_deg)) | (
-            distance > self.distance_limit_m)
-        terminated = arrived | outside
-        reward = np.where(docked, self.goal_reward,
-                          np.where(terminated, self.fail_reward, self.step_reward))
-        return reward, terminated
+        return task_reward(next_obs, self)
+
+
+def task_reward(next_obs: np.ndarray, task) -> tuple[np.ndarray, np.ndarray]:
+    """Table IV's reward and termination at states (n, 2) for a task's limits and rewards.
+
+    `task` has alpha_limit_deg, distance_limit_m, goal_alpha_deg, goal_distance_m and the three
+    rewards (WorldConfig, or the learner's TrialConfig). Arrival at or below the goal distance
+    ends the trial, docked if |alpha| is within the goal; beyond the state space it ends failed.
+    """
+    alpha, distance = np.asarray(next_obs, dtype=float).reshape(-1, 2).T
+    arrived = distance <= task.goal_distance_m
+    docked = arrived & (np.abs(alpha) <= math.radians(task.goal_alpha_deg))
+    outside = (np.abs(alpha) > math.radians(task.alpha_limit_deg)) | (
+        distance > task.distance_limit_m)
+    terminated = arrived | outside
+    reward = np.where(docked, task.goal_reward,
+                      np.where(terminated, task.fail_reward, task.step_reward))
+    return reward, terminated
 
 
 def state_of(x: np.ndarray, y: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
