@@ -66,8 +66,9 @@ class ModelLspiPlusConfig:
     """... until this many trials (None: for ever); after that ..."""
     late_interval: int = 25
     """... after every late_interval-th trial, when a few more trials barely move it."""
-    bootstrap: bool = False
-    """Act on the model of a bootstrap resample of the transitions (Thompson-style exploration)."""
+    bootstrap: bool | None = None
+    """Act on the model of a bootstrap resample of the transitions (Thompson-style exploration);
+    None: only when learning the outcomes (no reward function), where it is needed."""
     dynamics: str = 'local_linear'
     """Displacement model: local_linear (affine fit to the neighbours) or mean (their mean)."""
     known_rewards: bool = True
@@ -300,7 +301,10 @@ class ModelLspiPlus(Agent):
     def plan(self) -> None:
         """Solve the model of all transitions for greedy(); a resample's for act()."""
         self.v, self.q = self.solve(self.model(), self.v)
-        if self.config.bootstrap:
+        bootstrap = self.config.bootstrap
+        if bootstrap is None:
+            bootstrap = self.reward_model is None
+        if bootstrap:
             rows = self.rng.integers(0, self.samples.n, self.samples.n)
             self.v_act, self.q_act = self.solve(self.model(rows), self.v_act)
         else:

@@ -179,3 +179,15 @@ def test_local_linear_steps_recover_an_affine_field_and_the_noise() -> None:
     noisy = field(u) + rng.normal(0, 0.01, u.shape)
     _, residual = local_linear_steps(u, noisy, nodes[:1], 40, 1e-9)
     assert residual.std() == pytest.approx(0.01, rel=0.3)
+
+
+def test_the_bootstrap_acting_model_is_used_only_when_learning_the_outcomes() -> None:
+    """bootstrap=None: a resampled acting model without the reward function, none with it."""
+    for reward_model, separate in ((None, True), (corridor_rewards, False)):
+        agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), reward_model,
+                           grid_points=(5, 5))
+        for i in range(6):
+            s = np.array([0.2 + 0.1 * i, 0.8])
+            agent.observe(s, i % 2, -1.0, s + [0.1 * (i % 2) - 0.05, -0.1], False)
+        agent.end_trial()
+        assert (agent.q_act is not agent.q) == separate
