@@ -121,6 +121,9 @@ def main() -> int:
     parser.add_argument('--eval-every', type=int, default=5)
     parser.add_argument('--eval-trials', type=int, default=10)
     parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--robot', choices=('kinematic', 'serial'), default='kinematic',
+                        help='serial: driver_node drives a virtual Roomba on a pty over the '
+                        'Open Interface (real time)')
     parser.add_argument('--max-wall-s', type=float, default=600.0)
     parser.add_argument('--out', type=pathlib.Path, default=pathlib.Path('results/demo'))
     args = parser.parse_args()
@@ -131,9 +134,11 @@ def main() -> int:
     domain = next_domain_id()
     env = graph_env(domain)
     sim_time = {'use_sim_time': True}
+    link = out / 'virtual_roomba'
+    serial = {'robot': 'serial', 'serial_link': str(link)} if args.robot == 'serial' else {}
     nodes = [
         NodeSpec('dock_sim', 'sim_node', {'real_time_factor': args.real_time_factor,
-                                          'seed': args.seed}),
+                                          'seed': args.seed, **serial}),
         NodeSpec('dock_perception', 'perception_node', sim_time),
         NodeSpec('dock_learning', 'learner_node', {
             **sim_time, 'algorithm': args.algorithm, 'seed': args.seed,
@@ -142,8 +147,12 @@ def main() -> int:
         NodeSpec('dock_sim', 'bag_record', {**sim_time, 'output': str(out / 'run'), 'topics': str(
             ['dock/observation', 'cmd_vel', 'dock/trial', 'sim/ground_truth'])}),
     ]
-    print(f'make demo: {args.algorithm} at {args.real_time_factor}x real time, ROS domain '
-          f'{domain}; logs in {out}/', flush=True)
+    if serial:
+        nodes.append(NodeSpec('roomba_driver', 'driver_node', {'port': str(link)}))
+    pace = 'real time, through driver_node and a virtual Roomba' if serial else \
+        f'{args.real_time_factor}x real time'
+    print(f'make demo: {args.algorithm} at {pace}, ROS domain {domain}; logs in {out}/',
+          flush=True)
     processes = start_nodes(nodes, env, out)
     probe = Probe(domain, 'demo_monitor', use_sim_time=True)
     monitor = Monitor(args.eval_trials)
