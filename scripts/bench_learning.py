@@ -11,6 +11,7 @@ import argparse
 import dataclasses
 import time
 
+import dock_learning  # noqa: F401  (first: it keeps BLAS single-threaded, before numpy loads)
 import numpy as np
 
 from benchlib import median_time, table, write
@@ -60,11 +61,14 @@ def main() -> None:
         at = {t: i for i, t in enumerate(c['trials'])}
         rows.append([name, e['trials_to_80'], e['trials_to_90'],
                      c['success_median'][at[10]] if 10 in at else '',
-                     c['success_mean'][-1], PAPER.get(name, '')])
+                     c['success_median'][at[15]] if 15 in at else '',
+                     e['trials_to_95_median'], c['success_mean'][-1],
+                     e['seconds_per_run'], PAPER.get(name, '')])
     print(table(f'Fig. 5 reproduction: {config.seeds} seeds x {config.trials} trials, '
                 f'ceiling {ceiling}', ['algorithm', 'trials to 80% (mean)', 'to 90%',
-                                       'median success after 10', 'final mean', 'paper'],
-                rows))
+                                       'median after 10', 'median after 15',
+                                       'trials to 95% (median)', 'final mean',
+                                       's per run', 'paper'], rows))
     print(table('Reproduction wall time', ['measure', 's', 'target'], [
         ['6 algorithms x seeds x trials, all cores', wall, '< 180 (full run)']]))
     path = write('learning', {
