@@ -117,3 +117,15 @@ def test_lspi_updates_on_its_schedule(monkeypatch) -> None:
     assert improved == [1, 2, 3, 6, 8, 12]
     assert make_agent('lspi_paper', LOW, HIGH, 2, np.random.default_rng(0)).config \
         .late_trials is None
+
+
+def test_load_agent_takes_the_reward_function_again(tmp_path) -> None:
+    """A reward function is not saved; load_agent gives it back to the learner."""
+    def rewards(next_obs):
+        return -np.ones(len(next_obs)), np.zeros(len(next_obs), dtype=bool)
+
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), rewards,
+                       grid_points=(5, 5))
+    agent.save(tmp_path / 'a.npz')
+    assert load_agent(tmp_path / 'a.npz').reward_model is None
+    assert load_agent(tmp_path / 'a.npz', rewards).reward_model is rewards
