@@ -311,7 +311,24 @@ class ModelLspiPlus(Agent):
             self.v_act, self.q_act = self.v, self.q
 
     def exploration_scores(self, obs: np.ndarray) -> np.ndarray:
-        return self.interpolate(self.q_act, obs)[0]
+        return self.interpolate_one(self.q_act, obs)
+
+    def interpolate_one(self, q: np.ndarray, state: np.ndarray) -> np.ndarray:
+        """interpolate() at one state, in plain Python (numpy's per-call cost dominates)."""
+        cells = []
+        for x, low, high, points in zip(state.tolist(), self.low.tolist(), self.high.tolist(),
+                                        self.config.grid_points):
+            u = min(max((x - low) / (high - low), 0.0), 1.0) * (points - 1)
+            i = min(int(u), points - 2)
+            cells.append((i, u - i, points))
+        out = np.zeros(q.shape[1])
+        for corner in itertools.product((0, 1), repeat=len(cells)):
+            index, weight = 0, 1.0
+            for (i, f, points), up in zip(cells, corner):
+                index = index * points + i + up
+                weight *= f if up else 1.0 - f
+            out += weight * q[index]
+        return out
 
     def solve(self, model: tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]],
               v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -191,3 +191,13 @@ def test_the_bootstrap_acting_model_is_used_only_when_learning_the_outcomes() ->
             agent.observe(s, i % 2, -1.0, s + [0.1 * (i % 2) - 0.05, -0.1], False)
         agent.end_trial()
         assert (agent.q_act is not agent.q) == separate
+
+
+def test_interpolate_one_is_interpolate_for_a_single_state() -> None:
+    """act()'s plain-Python interpolation agrees with the batch one, outside the box too."""
+    agent = make_agent('lspi_plus', np.array([-1.0, 0.0]), np.array([1.0, 3.0]), 2,
+                       np.random.default_rng(0), grid_points=(7, 5))
+    q = np.random.default_rng(1).normal(size=(35, 2))
+    states = np.random.default_rng(2).uniform([-1.5, -0.5], [1.5, 3.5], (200, 2))
+    np.testing.assert_allclose(np.array([agent.interpolate_one(q, s) for s in states]),
+                               agent.interpolate(q, states), atol=1e-12)
