@@ -21,7 +21,7 @@ import numpy as np
 
 from benchlib import table, write
 from dock_perception.calibrate import measure
-from dock_perception.camera_model import CameraModel
+from dock_perception.camera_model import camera_from_info, CameraModel
 from dock_perception.estimators import GeometricEstimator, PaperCalibration, PaperEstimator
 from dock_perception.square_detector import SquareDetector
 from dock_sim.camera import CameraModel as SimCamera
@@ -67,13 +67,6 @@ def pose_of(alpha_deg: float, distance_m: float, position_deg: float) -> np.ndar
     return np.array([x, y, math.atan2(-y, -x) - math.radians(alpha_deg)])
 
 
-def camera_of(sim: SimCamera) -> CameraModel:
-    """dock_perception's model of dock_sim's camera, as its CameraInfo describes it."""
-    info = sim.camera_info()
-    return CameraModel(info['width'], info['height'], np.reshape(info['k'], (3, 3)),
-                       np.asarray(info['d']), info['distortion_model'])
-
-
 def calibrate_paper(renderer: Renderer, camera: CameraModel) -> PaperCalibration:
     """The paper's calibration: the square's rows and columns at 1 m and 2 m, straight ahead."""
     near = measure([renderer.render(pose_of(0, 1.0, 0)) for _ in range(5)], camera)
@@ -94,7 +87,7 @@ def summary(alpha_err_deg: list[float], dist_err: list[float]) -> dict[str, floa
 def accuracy(scene: Scene, seed: int) -> dict:
     """Run the grid; return detection counts and per-estimator error summaries."""
     sim = SimCamera()
-    camera = camera_of(sim)
+    camera = camera_from_info(sim.camera_info())
     renderer = Renderer(sim, scene, np.random.default_rng(seed))
     detector = SquareDetector(camera=camera)
     geometric = GeometricEstimator(camera, scene.square_size_m, sim.forward_m)
@@ -145,7 +138,7 @@ def partial_accuracy(seed: int) -> dict:
     least a third of the square's outline is in the picture.
     """
     sim = SimCamera()
-    camera = camera_of(sim)
+    camera = camera_from_info(sim.camera_info())
     renderer = Renderer(sim, Scene(), np.random.default_rng(seed))
     detector = SquareDetector(camera=camera)
     geometric = GeometricEstimator(camera, renderer.scene.square_size_m, sim.forward_m)
@@ -181,7 +174,7 @@ def false_detections(seed: int, count: int = 2000) -> dict:
     """Detections on frames with the distractors and without the square."""
     sim = SimCamera()
     renderer = Renderer(sim, Scene(distractors=True, square=False), np.random.default_rng(seed))
-    detector = SquareDetector(camera=camera_of(sim))
+    detector = SquareDetector(camera=camera_from_info(sim.camera_info()))
     rng = np.random.default_rng(seed + 1)
     false = 0
     for _ in range(count):
@@ -193,7 +186,7 @@ def false_detections(seed: int, count: int = 2000) -> dict:
 def speed(frames: list[np.ndarray]) -> dict:
     """Median ms per frame: our detection + estimation vs cv2.aruco on the same frames."""
     sim = SimCamera()
-    camera = camera_of(sim)
+    camera = camera_from_info(sim.camera_info())
     detector = SquareDetector(camera=camera)
     geometric = GeometricEstimator(camera)
     aruco = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50),

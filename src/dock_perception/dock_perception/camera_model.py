@@ -17,7 +17,7 @@ import numpy as np
 
 from dock_perception.errors import CameraModelError
 
-__all__ = ['DISTORTION_MODELS', 'CameraModel', 'fisheye_camera']
+__all__ = ['DISTORTION_MODELS', 'CameraModel', 'camera_from_info', 'fisheye_camera']
 
 DISTORTION_MODELS = {'plumb_bob': (4, 5, 8, 12, 14), 'rational_polynomial': (8, 12, 14),
                      'equidistant': (4,)}
@@ -109,6 +109,12 @@ class CameraModel:
                 theta = theta - f / df
         scale = np.divide(np.sin(theta), theta_d, out=np.ones_like(theta), where=theta_d > 0)
         return np.column_stack([xd * scale, yd * scale, np.cos(theta)])
+
+
+def camera_from_info(info: dict) -> CameraModel:
+    """The model of a camera given as CameraInfo fields (width, height, k, d, distortion_model)."""
+    return CameraModel(info['width'], info['height'], np.reshape(info['k'], (3, 3)),
+                       np.asarray(info['d'], dtype=float), info['distortion_model'])
 
 
 def fisheye_camera(width: int = 640, height: int = 480, focal_px: float = 204.0) -> CameraModel:
