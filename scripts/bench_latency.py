@@ -20,13 +20,15 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
 from benchlib import table, write
-from dock_sim.bringup import graph_env, next_domain_id, NodeSpec, start_nodes, stop_all
+from dock_sim.bringup import (exit_on_sigterm, graph_env, next_domain_id, NodeSpec, start_nodes,
+                              stop_all)
 from dock_sim.ros_probe import Probe
 
 DURATION_S = 40.0
 
 
 def main() -> int:
+    exit_on_sigterm()
     domain = next_domain_id()
     env = graph_env(domain)
     logs = pathlib.Path(tempfile.mkdtemp(prefix='bench_latency_'))

@@ -27,7 +27,8 @@ from PIL import Image as PilImage
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
-from dock_sim.bringup import graph_env, next_domain_id, NodeSpec, start_nodes, stop_all
+from dock_sim.bringup import (exit_on_sigterm, graph_env, next_domain_id, NodeSpec, start_nodes,
+                              stop_all)
 from dock_sim.ros_probe import Probe
 
 matplotlib.use('Agg')
@@ -127,6 +128,7 @@ def main() -> int:
     parser.add_argument('--max-wall-s', type=float, default=600.0)
     parser.add_argument('--out', type=pathlib.Path, default=pathlib.Path('results/demo'))
     args = parser.parse_args()
+    exit_on_sigterm()
 
     out = args.out
     shutil.rmtree(out, ignore_errors=True)

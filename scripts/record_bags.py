@@ -18,7 +18,8 @@ from dock_interfaces.msg import DockObservation, TrialEvent
 from geometry_msgs.msg import Twist
 from rclpy.node import Node
 
-from dock_sim.bringup import graph_env, next_domain_id, NodeSpec, start_nodes, stop_all
+from dock_sim.bringup import (exit_on_sigterm, graph_env, next_domain_id, NodeSpec, start_nodes,
+                              stop_all)
 from dock_sim.ros_probe import Probe
 
 TOPICS = ['camera/image_raw', 'camera/camera_info', 'sim/ground_truth', 'dock/observation',
@@ -120,6 +121,7 @@ def main() -> int:
     parser.add_argument('--out', type=pathlib.Path, default=pathlib.Path('bags'))
     parser.add_argument('--logs', type=pathlib.Path, default=pathlib.Path('results/bags'))
     args = parser.parse_args()
+    exit_on_sigterm()
     args.logs.mkdir(parents=True, exist_ok=True)
     record('docking_trial', args.out, seed=5, log_dir=args.logs)
     record('square_lost', args.out, seed=6, log_dir=args.logs)

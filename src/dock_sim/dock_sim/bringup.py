@@ -17,8 +17,8 @@ import subprocess
 import time
 from typing import Any, NamedTuple, Sequence
 
-__all__ = ['BringupError', 'NodeSpec', 'Process', 'executable', 'graph_env', 'next_domain_id',
-           'ros_args', 'start_nodes', 'stop_all']
+__all__ = ['BringupError', 'NodeSpec', 'Process', 'executable', 'exit_on_sigterm', 'graph_env',
+           'next_domain_id', 'ros_args', 'start_nodes', 'stop_all']
 
 # Fast DDS derives its ports from the domain id; 1..101 stays below Linux's ephemeral ports.
 _DOMAIN_IDS = itertools.cycle([1 + (os.getpid() + i) % 101 for i in range(101)])
@@ -34,6 +34,19 @@ class NodeSpec(NamedTuple):
 
 class BringupError(RuntimeError):
     """An executable could not be found or started; the message says what to do."""
+
+
+def exit_on_sigterm() -> None:
+    """Turn SIGTERM into SystemExit, so a bring-up's `finally` stops what it started.
+
+    Started nodes run in sessions of their own (so a Ctrl-C reaches each the way a user's
+    would); without this, a bring-up killed by `timeout` or a supervisor would leave them
+    running.
+    """
+    def _exit(signum: int, frame: object) -> None:
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGTERM, _exit)
 
 
 def next_domain_id() -> int:
