@@ -21,6 +21,7 @@ import os
 import pathlib
 import queue
 import select
+import signal
 import struct
 import termios
 import threading
@@ -429,6 +430,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument('--baud', type=int, default=115200,
                         choices=sorted(TERMIOS_SPEEDS.values()))
     args = parser.parse_args(argv)
+    # A process started in the background by a non-interactive shell inherits SIGINT ignored,
+    # and Python then leaves it ignored: take Ctrl-C back, it is how this tool is stopped.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     robot = VirtualRoomba(args.link, baud=args.baud)
     print(f'virtual Roomba on {robot.port}', flush=True)
     try:

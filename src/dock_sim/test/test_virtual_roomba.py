@@ -264,8 +264,7 @@ def test_command_line_runs_until_ctrl_c(tmp_path: pathlib.Path) -> None:
             port.write(START + bytes([142, 35]))
             assert read_for(port, 0.2) == bytes([PASSIVE])
         process.send_signal(signal.SIGINT)
-        # Generous: under a full test run on two busy cores, 5 s was once not enough.
-        assert process.wait(timeout=20.0) == 0
+        assert process.wait(timeout=5.0) == 0
         assert not link.exists()
     finally:
         process.kill()
