@@ -2,19 +2,13 @@
 
 from __future__ import annotations
 
-import math
 import pathlib
 
-from dock_interfaces.msg import DockObservation, TrialEvent
 from geometry_msgs.msg import Twist, Vector3
 from nav_msgs.msg import Odometry
 
 from graph_harness import Graph
-
-
-def latest_truth(graph: Graph) -> DockObservation:
-    """The newest ground truth after the ones already queued."""
-    return graph.collect('sim/ground_truth', DockObservation, 2)[-1]
+from sim_helpers import latest_truth, start_with_square_on_the_left
 
 
 def test_driver_turns_the_simulated_robot_over_serial(graph: Graph,
@@ -27,15 +21,7 @@ def test_driver_turns_the_simulated_robot_over_serial(graph: Graph,
     graph.start('roomba_driver', 'driver_node', params={'port': str(link)})
     graph.wait_for_topics(['sim/ground_truth', 'odom'])
     graph.collect('odom', Odometry, 1)
-    trial = graph.publisher('dock/trial', TrialEvent)
-    truth = latest_truth(graph)
-    for attempt in range(20):
-        if truth.alpha > math.radians(10):
-            break
-        trial.publish(TrialEvent(trial=attempt + 1, outcome=TrialEvent.OUTCOME_TIMED_OUT))
-        graph.spin_for(0.3)
-        truth = latest_truth(graph)
-    assert truth.alpha > math.radians(10), 'no start with the square on the left'
+    truth = start_with_square_on_the_left(graph, 10)
     cmd = graph.publisher('cmd_vel', Twist)
     for _ in range(15):
         cmd.publish(Twist(linear=Vector3(x=0.05), angular=Vector3(z=0.4)))

@@ -4,19 +4,14 @@ from __future__ import annotations
 
 import math
 
-from dock_interfaces.msg import DockObservation, TrialEvent
 from geometry_msgs.msg import Twist, Vector3
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image
 
 from graph_harness import Graph
+from sim_helpers import latest_truth, start_with_square_on_the_left
 
 SIM_PARAMS = {'real_time_factor': 2.0, 'camera_rate_hz': 10.0, 'seed': 4}
-
-
-def latest_truth(graph: Graph) -> DockObservation:
-    """The newest ground truth after the ones already queued."""
-    return graph.collect('sim/ground_truth', DockObservation, 2)[-1]
 
 
 def test_sim_publishes_camera_and_clock(graph: Graph) -> None:
@@ -40,15 +35,7 @@ def test_positive_turn_rate_shrinks_a_left_alpha(graph: Graph) -> None:
     """REP-103: angular.z > 0 turns left, so a square on the left (alpha > 0) comes ahead."""
     graph.start('dock_sim', 'sim_node', params=SIM_PARAMS)
     graph.wait_for_topics(['sim/ground_truth'])
-    trial = graph.publisher('dock/trial', TrialEvent)
-    truth = latest_truth(graph)
-    for attempt in range(20):
-        if truth.alpha > math.radians(5):
-            break
-        trial.publish(TrialEvent(trial=attempt + 1, outcome=TrialEvent.OUTCOME_TIMED_OUT))
-        graph.spin_for(0.3)
-        truth = latest_truth(graph)
-    assert truth.alpha > math.radians(5), 'no start with the square on the left in 20 resets'
+    truth = start_with_square_on_the_left(graph, 5)
 
     cmd = graph.publisher('cmd_vel', Twist)
 
