@@ -22,11 +22,8 @@ from graph_harness import Graph
 @pytest.fixture
 def robot(tmp_path: pathlib.Path) -> Iterator[VirtualRoomba]:
     """A virtual Roomba in this process, its port a symlink like /dev/rfcomm0."""
-    roomba = VirtualRoomba(tmp_path / 'rfcomm0')
-    try:
+    with VirtualRoomba(tmp_path / 'rfcomm0') as roomba:
         yield roomba
-    finally:
-        roomba.close()
 
 
 def start_driver(graph: Graph, robot: VirtualRoomba, **params: Any) -> Any:

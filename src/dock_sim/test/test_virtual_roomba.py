@@ -21,11 +21,8 @@ START, SAFE_OP, FULL_OP, STOP = b'\x80', b'\x83', b'\x84', b'\xad'
 @pytest.fixture
 def robot(tmp_path: pathlib.Path) -> Iterator[VirtualRoomba]:
     """A virtual Roomba whose port is a symlink, like /dev/rfcomm0."""
-    roomba = VirtualRoomba(tmp_path / 'rfcomm0')
-    try:
+    with VirtualRoomba(tmp_path / 'rfcomm0') as roomba:
         yield roomba
-    finally:
-        roomba.close()
 
 
 @pytest.fixture

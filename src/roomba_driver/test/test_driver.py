@@ -15,11 +15,8 @@ from roomba_driver.driver import DriverConfig, LinkState, RoombaDriver
 @pytest.fixture
 def robot(tmp_path: pathlib.Path) -> Iterator[VirtualRoomba]:
     """A virtual Roomba behind a symlinked port."""
-    roomba = VirtualRoomba(tmp_path / 'rfcomm0')
-    try:
+    with VirtualRoomba(tmp_path / 'rfcomm0') as roomba:
         yield roomba
-    finally:
-        roomba.close()
 
 
 def make_driver(robot: VirtualRoomba, **overrides) -> RoombaDriver:
