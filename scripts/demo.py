@@ -23,6 +23,7 @@ import time
 import matplotlib
 import numpy as np
 from dock_interfaces.msg import TrialEvent
+from dock_ros.qos import TRIAL_QOS
 from PIL import Image as PilImage
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
@@ -158,7 +159,7 @@ def main() -> int:
     processes = start_nodes(nodes, env, out)
     probe = Probe(domain, 'demo_monitor', use_sim_time=True)
     monitor = Monitor(args.eval_trials)
-    probe.node.create_subscription(TrialEvent, 'dock/trial', monitor.on_trial, 100)
+    probe.node.create_subscription(TrialEvent, 'dock/trial', monitor.on_trial, TRIAL_QOS)
     probe.node.create_subscription(Image, 'dock/debug_image', monitor.on_debug_image,
                                    qos_profile_sensor_data)
     start = time.monotonic()

@@ -15,6 +15,7 @@ import shutil
 import sys
 
 from dock_interfaces.msg import DockObservation, TrialEvent
+from dock_ros.qos import TRIAL_QOS
 from geometry_msgs.msg import Twist
 from rclpy.node import Node
 
@@ -34,7 +35,7 @@ class Controller:
         self.node = node
         self.scenario = scenario
         self.cmd = node.create_publisher(Twist, 'cmd_vel', 10)
-        self.trial = node.create_publisher(TrialEvent, 'dock/trial', 10)
+        self.trial = node.create_publisher(TrialEvent, 'dock/trial', TRIAL_QOS)
         self.obs: DockObservation | None = None
         self.started = None
         self.lost_at = None

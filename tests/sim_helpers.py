@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from dock_interfaces.msg import DockObservation, TrialEvent
+from dock_ros.qos import TRIAL_QOS
 
 from graph_harness import Graph
 
@@ -17,7 +18,7 @@ def latest_truth(graph: Graph) -> DockObservation:
 def start_with_square_on_the_left(graph: Graph, min_alpha_deg: float,
                                   resets: int = 20) -> DockObservation:
     """End trials on dock/trial until sim_node restarts the robot with alpha > min_alpha_deg."""
-    trial = graph.publisher('dock/trial', TrialEvent)
+    trial = graph.publisher('dock/trial', TrialEvent, qos=TRIAL_QOS)
     truth = latest_truth(graph)
     for attempt in range(resets):
         if truth.alpha > math.radians(min_alpha_deg):

@@ -30,7 +30,8 @@ def test_trial_event_fields_and_outcomes() -> None:
     assert fields['learning'] == 'boolean'
     outcomes = {TrialEvent.OUTCOME_STARTED, TrialEvent.OUTCOME_DOCKED,
                 TrialEvent.OUTCOME_LEFT_STATE_SPACE, TrialEvent.OUTCOME_TIMED_OUT,
-                TrialEvent.OUTCOME_INTERRUPTED}
+                TrialEvent.OUTCOME_INTERRUPTED, TrialEvent.OUTCOME_MISSED,
+                TrialEvent.OUTCOME_RESET_FAILED}
     assert len(outcomes) == 5
 
 

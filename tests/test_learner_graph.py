@@ -7,6 +7,7 @@ import pathlib
 import signal
 
 from dock_interfaces.msg import TrialEvent
+from dock_ros.qos import TRIAL_QOS
 from geometry_msgs.msg import Twist
 
 from graph_harness import Graph
@@ -28,7 +29,7 @@ def test_learner_stops_the_robot_when_perception_dies(graph: Graph) -> None:
     graph.start('dock_sim', 'sim_node', params=SIM)
     perception = graph.start('dock_perception', 'perception_node', params=SIM_TIME)
     start_learner(graph)
-    trials = graph.subscribe('dock/trial', TrialEvent)
+    trials = graph.subscribe('dock/trial', TrialEvent, qos=TRIAL_QOS)
     commands = graph.subscribe('cmd_vel', Twist, qos=100)
     graph.spin_until(lambda: trials and trials[-1].outcome == TrialEvent.OUTCOME_STARTED
                      and commands and commands[-1].linear.x > 0, 30.0, 'a trial under way')
@@ -59,7 +60,7 @@ def test_learner_killed_resumes_with_every_sample(graph: Graph, tmp_path: pathli
     graph.start('dock_sim', 'sim_node', params=SIM)
     graph.start('dock_perception', 'perception_node', params=SIM_TIME)
     learner = start_learner(graph, checkpoint)
-    trials = graph.subscribe('dock/trial', TrialEvent)
+    trials = graph.subscribe('dock/trial', TrialEvent, qos=TRIAL_QOS)
     journal = checkpoint / 'samples.jsonl'
 
     def ended() -> int:
@@ -85,5 +86,7 @@ def test_learner_killed_resumes_with_every_sample(graph: Graph, tmp_path: pathli
     log = json.loads((checkpoint / 'trials.json').read_text())
     assert [entry['trial'] for entry in log] == list(range(1, running + 1))
     assert log[-1]['outcome'] == 'interrupted'
-    graph.spin_until(lambda: any(t.outcome == TrialEvent.OUTCOME_STARTED and t.trial == running
-                                 + 1 for t in trials), 30.0, 'the next trial')
+    # Any event of a later trial (its start, or its end if the start went by unseen): the
+    # resumed learner goes on with the next trial number.
+    graph.spin_until(lambda: any(t.trial > running for t in trials), 60.0, 'the next trial')
+    assert min(t.trial for t in trials if t.trial > running) == running + 1

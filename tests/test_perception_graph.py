@@ -8,6 +8,7 @@ import pathlib
 import cv2
 import numpy as np
 from dock_interfaces.msg import DockObservation, TrialEvent
+from dock_ros.qos import TRIAL_QOS
 
 from dock_perception.camera_info_yaml import write_camera_info_yaml
 from dock_perception.camera_model import CameraModel
@@ -36,7 +37,7 @@ def test_observations_match_the_simulator_ground_truth(graph: Graph) -> None:
                                    lambda m: truths.setdefault(_stamp(m), m), 50)
     graph.node.create_subscription(DockObservation, 'dock/observation',
                                    lambda m: seen.setdefault(_stamp(m), m), 50)
-    trial = graph.publisher('dock/trial', TrialEvent)
+    trial = graph.publisher('dock/trial', TrialEvent, qos=TRIAL_QOS)
     for attempt in range(8):
         trial.publish(TrialEvent(trial=attempt + 1, outcome=TrialEvent.OUTCOME_TIMED_OUT))
         graph.spin_for(0.6)

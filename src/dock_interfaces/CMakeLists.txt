@@ -8,6 +8,7 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/DockObservation.msg"
   "msg/TrialEvent.msg"
+  "msg/Transition.msg"
   DEPENDENCIES std_msgs
 )
 

@@ -11,11 +11,13 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>dock_interfaces</exec_depend>
-  <exec_depend>dock_sim</exec_depend>
+  <exec_depend>dock_task</exec_depend>
+  <exec_depend>dock_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
+  <test_depend>dock_sim</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -13,6 +13,7 @@
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>dock_ros</exec_depend>
   <exec_depend>python3-serial</exec_depend>
 
   <test_depend>dock_sim</test_depend>

@@ -21,6 +21,7 @@ import time
 import numpy as np
 import rclpy
 from dock_interfaces.msg import DockObservation, TrialEvent as TrialEventMsg
+from dock_ros.qos import TRIAL_QOS
 from geometry_msgs.msg import Twist, TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
@@ -85,7 +86,7 @@ class LearnerNode(Node):
             self.trials = OnlineTrials(agent, config)
         self._cmd_pub = self.create_publisher(TwistStamped if p.stamped else Twist, 'cmd_vel',
                                               10)
-        self._trial_pub = self.create_publisher(TrialEventMsg, 'dock/trial', 10)
+        self._trial_pub = self.create_publisher(TrialEventMsg, 'dock/trial', TRIAL_QOS)
         self.create_subscription(DockObservation, 'dock/observation', self._on_observation, 10)
         self._decision_due = False
         self._decision_stamp = None

@@ -30,36 +30,15 @@ import numpy as np
 
 from dock_learning.agent import Agent
 from dock_learning.algorithms import load_agent
-from dock_sim.world import task_reward
+from dock_task.task import Control, Outcome, Search, TaskConfig, terminal_outcome
 
 __all__ = ['Checkpoint', 'Outcome', 'OnlineTrials', 'TrialConfig', 'TrialEvent']
 
 
-class Outcome(enum.IntEnum):
-    """Trial outcomes, numbered as dock_interfaces/TrialEvent's OUTCOME_* constants."""
-
-    STARTED = 0
-    DOCKED = 1
-    LEFT_STATE_SPACE = 2
-    TIMED_OUT = 3
-    INTERRUPTED = 4
-    MISSED = 5
-
-
 @dataclasses.dataclass(frozen=True)
-class TrialConfig:
-    """The task as the robot perceives it, and how trials are run."""
+class TrialConfig(Search, Control, TaskConfig):
+    """The task as the robot perceives it (Table IV, from dock_task), and how trials are run."""
 
-    control_period_s: float = 1.0
-    """Time between decisions (on the ROS clock)."""
-    forward_speed_m_s: float = 0.1
-    """Constant forward speed while docking."""
-    turn_rate_deg_s: float = 5.0
-    """Turn rate of the two actions (Table IV)."""
-    search_step_deg: float = 10.0
-    """Search turns in steps of this much, then looks again (Section V.B)."""
-    search_turn_rate_deg_s: float = 20.0
-    """Turn rate of a search step, in place."""
     obs_timeout_s: float = 0.5
     """Stop, and interrupt the trial, when the newest observation is older than this."""
     restart_delay_s: float = 0.5
@@ -68,28 +47,15 @@ class TrialConfig:
     """Decisions in a row without the square that end a trial as having left the state space."""
     max_steps: int = 60
     """Decisions before a trial is cut off (truncated)."""
-    alpha_limit_deg: float = 80.0
-    """State space: |alpha| <= this (Table IV)."""
-    distance_limit_m: float = 3.0
-    """State space: distance <= this (Table IV)."""
-    goal_alpha_deg: float = 5.0
-    """Goal: |alpha| <= this on arrival (Table IV)."""
-    goal_distance_m: float = 0.18
-    """Goal: arrival at this distance (Table IV)."""
-    goal_reward: float = 100.0
-    """Reward on docking."""
-    fail_reward: float = -50.0
-    """Reward on leaving the state space or arriving off the goal."""
-    step_reward: float = -1.0
-    """Reward of every other decision."""
     eval_every: int = 5
     """After this many learning trials, run evaluation trials (0: never)."""
     eval_trials: int = 10
     """Greedy trials per evaluation."""
 
-    def reward_model(self, next_obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The task's reward and termination at states (n, 2), for learners that plan with it."""
-        return task_reward(next_obs, self)
+    def __post_init__(self) -> None:
+        TaskConfig.__post_init__(self)
+        Control.__post_init__(self)
+        Search.__post_init__(self)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -235,7 +201,7 @@ class OnlineTrials:
         self._obs = (t, bool(visible), float(alpha), float(distance))
         if self._phase != _Phase.TRIAL or not visible:
             return []
-        outcome = self._terminal(alpha, distance)
+        outcome = terminal_outcome(alpha, distance, self.config)
         if outcome is None:
             return []
         c = self.config
@@ -271,7 +237,7 @@ class OnlineTrials:
             self._phase, self._command = _Phase.WAITING, (0.0, 0.0)
             return events
         _, visible, alpha, distance = self._obs
-        if visible and self._terminal(alpha, distance) is None:
+        if visible and terminal_outcome(alpha, distance, self.config) is None:
             return self._start(t, np.array([alpha, distance]))
         if self._phase != _Phase.SEARCHING:
             self._phase, self._search_t = _Phase.SEARCHING, t
@@ -297,15 +263,6 @@ class OnlineTrials:
 
     def _fresh(self, t: float) -> bool:
         return self._obs is not None and t - self._obs[0] <= self.config.obs_timeout_s
-
-    def _terminal(self, alpha: float, distance: float) -> Outcome | None:
-        c = self.config
-        if distance <= c.goal_distance_m:
-            return Outcome.DOCKED if abs(alpha) <= math.radians(c.goal_alpha_deg) \
-                else Outcome.MISSED
-        if abs(alpha) > math.radians(c.alpha_limit_deg) or distance > c.distance_limit_m:
-            return Outcome.LEFT_STATE_SPACE
-        return None
 
     def _start(self, t: float, obs: np.ndarray) -> list[TrialEvent]:
         c = self.config

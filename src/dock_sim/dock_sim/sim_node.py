@@ -21,6 +21,7 @@ import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
 from dock_interfaces.msg import DockObservation, TrialEvent
+from dock_ros.qos import TRIAL_QOS
 from geometry_msgs.msg import Twist, TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
@@ -126,7 +127,7 @@ class SimNode(Node):
                                      lambda m: self._on_cmd_vel(m.twist), 10)
         else:
             self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, 10)
-        self.create_subscription(TrialEvent, 'dock/trial', self._on_dock_trial, 10)
+        self.create_subscription(TrialEvent, 'dock/trial', self._on_dock_trial, TRIAL_QOS)
         self.create_timer(p.physics_period_s / p.real_time_factor, self._on_tick,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(

@@ -18,29 +18,22 @@ edge of the state space), so an event between two decisions is not missed.
 from __future__ import annotations
 
 import dataclasses
-import enum
 import math
 from typing import Any
 
 import numpy as np
 
+from dock_task.starts import StartDistribution
+from dock_task.task import Control, Outcome, task_reward, TaskConfig
+
 __all__ = [
     'BatchDockEnv', 'DockEnv', 'LEFT', 'Outcome', 'RIGHT', 'WorldConfig', 'arc_poses',
     'make_env', 'state_of', 'task_reward',
 ]
+# Outcome and task_reward are dock_task's, re-exported for the world's users.
 
 LEFT = 0
 RIGHT = 1
-
-
-class Outcome(enum.IntEnum):
-    """How a trial stands; the values of the ended ones match dock_interfaces/TrialEvent."""
-
-    RUNNING = 0
-    DOCKED = 1
-    LEFT_STATE_SPACE = 2
-    TIMED_OUT = 3
-    MISSED = 5
 
 
 _DOCKED, _LEFT_STATE_SPACE, _TIMED_OUT, _MISSED = (
@@ -49,39 +42,17 @@ _DOCKED, _LEFT_STATE_SPACE, _TIMED_OUT, _MISSED = (
 
 
 @dataclasses.dataclass(frozen=True)
-class WorldConfig:
-    """Every constant of the simulated docking task; docs/simulator.md says why each value."""
+class WorldConfig(StartDistribution, Control, TaskConfig):
+    """The simulated docking task: Table IV's (dock_task) and the world's own dynamics.
 
-    speed_m_s: float = 0.1
-    """Constant forward speed (a slow Roomba)."""
-    turn_rate_deg_s: float = 5.0
-    """Rotational velocity of either action, Table IV's Vr = +-5 deg/s."""
-    control_period_s: float = 1.0
-    """Time between decisions: 0.1 m and 5 deg of turn per decision, about 17 per trial."""
+    The task, control and start fields come from dock_task; the rest are the world's dynamics
+    and sensing. docs/simulator.md says why each value.
+    """
+
     substep_s: float = 0.05
     """Sampling of the arc inside a period when looking for the end of a trial."""
-    alpha_limit_deg: float = 80.0
-    """State space: |alpha| <= this (Table IV)."""
-    distance_limit_m: float = 3.0
-    """State space: distance <= this (Table IV)."""
-    goal_alpha_deg: float = 5.0
-    """Goal: |alpha| <= this when the robot arrives (Table IV)."""
-    goal_distance_m: float = 0.18
-    """Goal: the robot arrives when its distance falls to this (Table IV)."""
-    goal_reward: float = 100.0
-    """Reward on docking (Table IV)."""
-    fail_reward: float = -50.0
-    """Reward on leaving the state space or arriving with |alpha| above the goal's (Table IV)."""
-    step_reward: float = -1.0
-    """Reward of every other decision, so the return falls as the steps to the goal grow."""
     max_steps: int = 60
     """Decisions before a trial is cut off (truncated, not terminated)."""
-    start_distance_m: tuple[float, float] = (1.2, 2.6)
-    """Start distance, uniform in this range."""
-    start_position_deg: float = 40.0
-    """Start position angle from the wall's normal, uniform in +-this."""
-    start_alpha_deg: float = 30.0
-    """Start bearing alpha, uniform in +-this."""
     speed_noise: float = 0.05
     """Relative standard deviation of the speed, drawn once per decision (wheel slip)."""
     turn_noise: float = 0.1
@@ -98,11 +69,11 @@ class WorldConfig:
     """Probability that a decision gets no new observation (the previous one is repeated)."""
 
     def __post_init__(self) -> None:
-        positive = ('speed_m_s', 'turn_rate_deg_s', 'control_period_s', 'substep_s',
-                    'alpha_limit_deg', 'distance_limit_m', 'goal_alpha_deg', 'goal_distance_m')
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise ValueError(f'{name} must be positive, got {getattr(self, name)}')
+        TaskConfig.__post_init__(self)
+        Control.__post_init__(self)
+        StartDistribution.__post_init__(self)
+        if not self.substep_s > 0:
+            raise ValueError(f'substep_s must be positive, got {self.substep_s}')
         if self.max_steps < 1:
             raise ValueError(f'max_steps must be at least 1, got {self.max_steps}')
         low, high = self.start_distance_m
@@ -120,42 +91,6 @@ class WorldConfig:
     def substeps(self) -> int:
         """Arc samples per control period."""
         return max(1, round(self.control_period_s / self.substep_s))
-
-    @property
-    def observation_low(self) -> np.ndarray:
-        """Lower bounds of (alpha_rad, distance_m)."""
-        return np.array([-math.radians(self.alpha_limit_deg), 0.0])
-
-    @property
-    def observation_high(self) -> np.ndarray:
-        """Upper bounds of (alpha_rad, distance_m)."""
-        return np.array([math.radians(self.alpha_limit_deg), self.distance_limit_m])
-
-    def reward_model(self, next_obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Table IV's reward and termination for arriving at states (n, 2): (reward, terminated).
-
-        The task is the designer's, known before any learning: a model-based learner may use
-        it and learn only the dynamics.
-        """
-        return task_reward(next_obs, self)
-
-
-def task_reward(next_obs: np.ndarray, task) -> tuple[np.ndarray, np.ndarray]:
-    """Table IV's reward and termination at states (n, 2) for a task's limits and rewards.
-
-    `task` has alpha_limit_deg, distance_limit_m, goal_alpha_deg, goal_distance_m and the three
-    rewards (WorldConfig, or the learner's TrialConfig). Arrival at or below the goal distance
-    ends the trial, docked if |alpha| is within the goal; beyond the state space it ends failed.
-    """
-    alpha, distance = np.asarray(next_obs, dtype=float).reshape(-1, 2).T
-    arrived = distance <= task.goal_distance_m
-    docked = arrived & (np.abs(alpha) <= math.radians(task.goal_alpha_deg))
-    outside = (np.abs(alpha) > math.radians(task.alpha_limit_deg)) | (
-        distance > task.distance_limit_m)
-    terminated = arrived | outside
-    reward = np.where(docked, task.goal_reward,
-                      np.where(terminated, task.fail_reward, task.step_reward))
-    return reward, terminated
 
 
 def state_of(x: np.ndarray, y: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -263,7 +198,7 @@ class BatchDockEnv:
         if m == self.n:
             idx = slice(None)
         noise = self.rng.standard_normal((2, m))
-        speed = c.speed_m_s * (1 + c.speed_noise * noise[0])
+        speed = c.forward_speed_m_s * (1 + c.speed_noise * noise[0])
         omega = math.radians(c.turn_rate_deg_s) * (1 - 2 * actions[idx]) \
             * (1 + c.turn_noise * noise[1])
         pose, end_alpha, end_distance, arrived, outside = self._advance(
@@ -413,7 +348,7 @@ class DockEnv:
             raise ValueError(f'action must be 0 (left) or 1 (right), got {action!r}')
         c = self.config
         speed_noise, turn_noise = self.rng.standard_normal(2)
-        speed = c.speed_m_s * (1 + c.speed_noise * speed_noise)
+        speed = c.forward_speed_m_s * (1 + c.speed_noise * speed_noise)
         omega = math.radians(c.turn_rate_deg_s) * (1 - 2 * action) * (1 + c.turn_noise
                                                                         * turn_noise)
         arrived, outside = self._advance(speed, omega)

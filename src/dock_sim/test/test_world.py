@@ -249,7 +249,7 @@ def test_dropout_repeats_the_previous_observation() -> None:
 
 
 @pytest.mark.parametrize('kwargs, message', [
-    ({'speed_m_s': 0.0}, 'speed_m_s must be positive'),
+    ({'forward_speed_m_s': 0.0}, 'forward_speed_m_s must be a positive number'),
     ({'start_distance_m': (0.1, 2.0)}, 'start_distance_m'),
     ({'dropout': 1.0}, 'dropout'),
 ])

@@ -1,0 +1,82 @@
+"""dock_task: Table IV's outcome and reward rules agree, scalar and batched; nonsense refused."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from dock_task.grids import Grid, GridError
+from dock_task.starts import START_PRESETS, StartDistribution
+from dock_task.task import Control, Outcome, Search, task_reward, TaskConfig, terminal_outcome
+
+TASK = TaskConfig()
+
+
+def test_imports_no_rclpy() -> None:
+    """The task is pure Python: importing it loads no ROS."""
+    assert 'rclpy' not in sys.modules or 'dock_task' not in sys.modules['rclpy'].__name__
+
+
+@pytest.mark.parametrize('alpha_deg, distance, outcome', [
+    (0.0, 0.18, Outcome.DOCKED),
+    (4.9, 0.10, Outcome.DOCKED),
+    (-5.1, 0.17, Outcome.MISSED),
+    (30.0, 0.05, Outcome.MISSED),
+    (80.1, 1.0, Outcome.LEFT_STATE_SPACE),
+    (-81.0, 1.0, Outcome.LEFT_STATE_SPACE),
+    (0.0, 3.01, Outcome.LEFT_STATE_SPACE),
+    (79.0, 2.99, None),
+    (0.0, 0.19, None),
+])
+def test_terminal_outcome_follows_table_iv(alpha_deg: float, distance: float,
+                                          outcome: Outcome | None) -> None:
+    """Arrival at 0.18 m docks within +-5 deg and misses outside; beyond 80 deg or 3 m fails."""
+    assert terminal_outcome(math.radians(alpha_deg), distance, TASK) == outcome
+
+
+def test_task_reward_is_the_batched_twin_of_terminal_outcome() -> None:
+    """task_reward's reward and termination agree with terminal_outcome on random states."""
+    rng = np.random.default_rng(0)
+    states = np.stack([rng.uniform(-1.6, 1.6, 2000), rng.uniform(0.0, 3.3, 2000)], axis=1)
+    reward, terminated = task_reward(states, TASK)
+    for (alpha, distance), r, done in zip(states, reward, terminated):
+        outcome = terminal_outcome(alpha, distance, TASK)
+        assert done == (outcome is not None)
+        expected = {None: TASK.step_reward, Outcome.DOCKED: TASK.goal_reward}.get(
+            outcome, TASK.fail_reward)
+        assert r == expected
+
+
+def test_outcomes_are_numbered_as_the_trial_event_message() -> None:
+    """The enum's values are dock_interfaces/TrialEvent's OUTCOME_* constants."""
+    assert [int(o) for o in (Outcome.STARTED, Outcome.DOCKED, Outcome.LEFT_STATE_SPACE,
+                             Outcome.TIMED_OUT, Outcome.INTERRUPTED, Outcome.MISSED,
+                             Outcome.RESET_FAILED)] == [0, 1, 2, 3, 4, 5, 6]
+    assert Outcome.RUNNING is Outcome.STARTED
+
+
+@pytest.mark.parametrize('make, message', [
+    (lambda: TaskConfig(goal_distance_m=0.0), 'goal_distance_m'),
+    (lambda: TaskConfig(goal_alpha_deg=90.0), 'goal_alpha_deg'),
+    (lambda: TaskConfig(fail_reward=math.nan), 'fail_reward'),
+    (lambda: Control(control_period_s=0.0), 'control_period_s'),
+    (lambda: Control(turn_rate_deg_s=math.inf), 'turn_rate_deg_s'),
+    (lambda: Search(search_step_deg=-10.0), 'search_step_deg'),
+    (lambda: StartDistribution(start_distance_m=(2.0, 1.0)), 'start_distance_m'),
+    (lambda: StartDistribution(start_alpha_deg=95.0), 'start_alpha_deg'),
+    (lambda: Grid(np.zeros(2), np.ones(2), (1, 5)), 'grid points'),
+])
+def test_impossible_constants_are_refused_by_name(make, message: str) -> None:
+    """Each bad value raises ValueError naming the field."""
+    with pytest.raises((ValueError, GridError), match=message):
+        make()
+
+
+def test_bounds_are_table_iv() -> None:
+    """The observation box is alpha +-80 deg, distance 0-3 m."""
+    np.testing.assert_allclose(TASK.observation_low, [-math.radians(80), 0.0])
+    np.testing.assert_allclose(TASK.observation_high, [math.radians(80), 3.0])
+    assert 'wide' in START_PRESETS
