@@ -32,7 +32,7 @@ def test_trial_event_fields_and_outcomes() -> None:
                 TrialEvent.OUTCOME_LEFT_STATE_SPACE, TrialEvent.OUTCOME_TIMED_OUT,
                 TrialEvent.OUTCOME_INTERRUPTED, TrialEvent.OUTCOME_MISSED,
                 TrialEvent.OUTCOME_RESET_FAILED}
-    assert len(outcomes) == 5
+    assert len(outcomes) == 7
 
 
 def test_trial_event_serialises_round_trip() -> None:
