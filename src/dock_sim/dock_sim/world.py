@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from dock_task.starts import StartDistribution
+from dock_task.starts import START_PRESETS, StartDistribution
 from dock_task.task import Control, Outcome, task_reward, TaskConfig
 
 __all__ = [
@@ -429,9 +429,15 @@ def _arc_one(x: float, y: float, theta: float, speed: float, omega: float,
 def make_env(**overrides: Any) -> DockEnv:
     """Return the project's docking environment; keyword arguments override WorldConfig fields.
 
-    `seed=` seeds the environment's generator.
+    `seed=` seeds the environment's generator; `preset=` names a start distribution of
+    dock_task.starts.START_PRESETS (its fields can still be overridden one by one).
     """
     seed = overrides.pop('seed', None)
+    preset = overrides.pop('preset', None)
+    if preset is not None:
+        if preset not in START_PRESETS:
+            raise TypeError(f'unknown preset {preset!r}; known: {sorted(START_PRESETS)}')
+        overrides = {**dataclasses.asdict(START_PRESETS[preset]), **overrides}
     names = {f.name for f in dataclasses.fields(WorldConfig)}
     unknown = sorted(set(overrides) - names)
     if unknown:

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from dock_sim import make_env
+from dock_task.starts import START_PRESETS
 from dock_sim.world import (arc_poses, BatchDockEnv, DockEnv, LEFT, Outcome, RIGHT,
                             state_of, WorldConfig)
 
@@ -295,3 +296,16 @@ def test_reward_model_agrees_with_the_steps_taken() -> None:
             checked += 1
             done = terminated or truncated
     assert checked > 1000
+
+
+def test_make_env_takes_a_start_preset() -> None:
+    """preset= picks a start distribution of dock_task; a field given beside it still wins."""
+    env = make_env(preset='vicinity', start_alpha_deg=5.0, seed=3)
+    assert env.config.start_distance_m == START_PRESETS['vicinity'].start_distance_m
+    assert env.config.start_alpha_deg == 5.0
+    for _ in range(50):
+        _, info = env.reset()
+        low, high = env.config.start_distance_m
+        assert low <= info['state'][1] <= high
+    with pytest.raises(TypeError, match='unknown preset'):
+        make_env(preset='moon')

@@ -38,5 +38,8 @@ class StartDistribution:
 START_PRESETS: dict[str, StartDistribution] = {
     # Starts across the room, 1.2-2.6 m away and up to 30 deg off: the harder world.
     'wide': StartDistribution(),
+    # The paper's "random position in the vicinity of the docking station" (Section V.A).
+    'vicinity': StartDistribution(start_distance_m=(0.6, 1.5), start_position_deg=30.0,
+                                  start_alpha_deg=15.0),
 }
 """Named start distributions of the simulated worlds (dock_sim's presets)."""

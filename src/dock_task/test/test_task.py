@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from dock_task.grids import Grid, GridError
+from dock_task.grids import Grid, GridError, make_grid
 from dock_task.starts import START_PRESETS, StartDistribution
 from dock_task.task import Control, Outcome, Search, task_reward, TaskConfig, terminal_outcome
 
@@ -80,3 +80,28 @@ def test_bounds_are_table_iv() -> None:
     np.testing.assert_allclose(TASK.observation_low, [-math.radians(80), 0.0])
     np.testing.assert_allclose(TASK.observation_high, [math.radians(80), 3.0])
     assert 'wide' in START_PRESETS
+
+
+def test_bin_grid_puts_alpha_zero_on_an_edge() -> None:
+    """Bins: alpha = 0 is an edge, so just left and just right of it are different cells."""
+    grid = make_grid('bins', TASK.observation_low, TASK.observation_high)
+    assert grid.n_cells == 16 * 15
+    left = grid.index_one(np.array([math.radians(0.5), 1.0]))
+    right = grid.index_one(np.array([math.radians(-0.5), 1.0]))
+    assert left != right
+    assert grid.index_one(np.array([math.radians(9.9), 1.0])) == left
+    assert grid.index_one(np.array([math.radians(10.1), 1.0])) != left
+    states = np.random.default_rng(1).uniform([-1.4, 0.0], [1.4, 3.0], size=(500, 2))
+    assert [grid.index_one(s) for s in states] == grid.index(states).tolist()
+
+
+def test_nearest_grid_centres_a_cell_on_alpha_zero() -> None:
+    """Nearest points: one cell spans [-5, 5] deg around alpha = 0, exactly the goal."""
+    grid = make_grid('nearest', TASK.observation_low, TASK.observation_high)
+    assert grid.n_cells == 17 * 16
+    centre = grid.index_one(np.array([0.0, 1.0]))
+    assert grid.index_one(np.array([math.radians(4.9), 1.0])) == centre
+    assert grid.index_one(np.array([math.radians(-4.9), 1.0])) == centre
+    assert grid.index_one(np.array([math.radians(5.1), 1.0])) != centre
+    with pytest.raises(GridError, match='unknown grid reading'):
+        make_grid('hexagons', TASK.observation_low, TASK.observation_high)
