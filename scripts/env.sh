@@ -21,8 +21,8 @@ case ":${AMENT_PREFIX_PATH:-}:" in
   *) export AMENT_PREFIX_PATH=$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH} ;;
 esac
 export ROS_AUTOMATIC_DISCOVERY_RANGE=${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}
-# Whole camera images through shared memory, not UDP fragments (see config/fastdds.xml).
-export FASTRTPS_DEFAULT_PROFILES_FILE=${FASTRTPS_DEFAULT_PROFILES_FILE:-$_dock_root/config/fastdds.xml}
+# Whole camera images through shared memory, not UDP fragments (see src/dock_bringup/config/fastdds.xml).
+export FASTRTPS_DEFAULT_PROFILES_FILE=${FASTRTPS_DEFAULT_PROFILES_FILE:-$_dock_root/src/dock_bringup/config/fastdds.xml}
 # colcon's setup script reads unset variables: relax `set -u` around it, then restore it.
 case $- in
   *u*) _dock_nounset=1; set +u ;;

@@ -16,8 +16,8 @@ from typing import Any, Callable, Iterable, Sequence
 
 from rclpy.qos import QoSProfile
 
-from dock_sim.bringup import (executable, graph_env, next_domain_id, Process, ros_args,
-                              stop_all)
+from dock_sim.bringup import (executable, graph_env, launch_file, next_domain_id, Process,
+                              ros_args, start_launch, stop_all)
 from dock_sim.ros_probe import Probe
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -34,6 +34,7 @@ class Graph:
         self.domain_id = next_domain_id() if domain_id is None else domain_id
         self.log_dir = log_dir
         self.processes: list[Process] = []
+        self.skipped: list[str] = []
         self.env = graph_env(self.domain_id)
         self.probe = Probe(self.domain_id, 'graph_probe')
         self.node = self.probe.node
@@ -43,6 +44,17 @@ class Graph:
         """Start an installed executable with ROS arguments, as `ros2 run` would."""
         argv = [str(executable(package, name)), *args, *ros_args(params)]
         return self.start_command(argv, label or name)
+
+    def launch(self, name: str, **args: Any) -> list[Process]:
+        """Start the nodes of one of dock_bringup's launch files, as `ros2 launch` would.
+
+        Nodes of packages not installed here (tf2_ros) are skipped; `self.skipped` names them.
+        """
+        processes, skipped = start_launch(launch_file(name), args, self.env, self.log_dir,
+                                          prefix=f'{len(self.processes)}-')
+        self.processes += processes
+        self.skipped += skipped
+        return processes
 
     def start_command(self, argv: Sequence[str], label: str) -> Process:
         """Start any command inside this graph's domain."""

@@ -29,7 +29,7 @@ def test_env_sh_works_under_set_u() -> None:
                             text=True)
     assert result.returncode == 0, result.stderr
     profiles, discovery, path = result.stdout.split()[-3:]
-    assert pathlib.Path(profiles) == ROOT / 'config' / 'fastdds.xml'
+    assert pathlib.Path(profiles) == ROOT / 'src' / 'dock_bringup' / 'config' / 'fastdds.xml'
     assert discovery == 'LOCALHOST'
     assert path.split(':').count(str(ROOT / '.venv' / 'bin')) == 1
 

@@ -17,6 +17,7 @@
   <exec_depend>python3-serial</exec_depend>
 
   <test_depend>dock_sim</test_depend>
+  <test_depend>python3-numpy</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -1,10 +1,11 @@
-"""Bring up parts of the node graph as real processes, as `ros2 run` and a launch file would.
+"""Bring up parts of the node graph as real processes, as `ros2 run` and `ros2 launch` would.
 
 The PyPI wheels of ROS 2 carry no `launch`; this is the small part of it the project needs,
 with no rclpy: find an executable where `ros2 run` finds it (`<prefix>/lib/<package>/<name>`
 on AMENT_PREFIX_PATH), give it `--ros-args`, run it in its own process group with its output
 in a log file, and stop it the way a user would (Ctrl-C, then SIGTERM, then SIGKILL, to the
-whole group) and reap it. `make demo` and the graph tests both start the graph with it.
+whole group) and reap it. `start_launch` starts what one of dock_bringup's XML launch files
+describes (read by dock_sim.launch_xml). `make demo` and the graph tests start graphs with it.
 """
 
 from __future__ import annotations
@@ -15,10 +16,15 @@ import pathlib
 import signal
 import subprocess
 import time
-from typing import Any, NamedTuple, Sequence
+from typing import Any, Mapping, NamedTuple, Sequence
+
+import yaml
+
+from dock_sim.launch_xml import find_package_share, LaunchError, load_launch
 
 __all__ = ['BringupError', 'NodeSpec', 'Process', 'executable', 'exit_on_sigterm', 'graph_env',
-           'next_domain_id', 'ros_args', 'start_nodes', 'stop_all']
+           'launch_file', 'next_domain_id', 'ros_args', 'start_launch', 'start_nodes',
+           'stop_all']
 
 # Fast DDS derives its ports from the domain id; 1..101 stays below Linux's ephemeral ports.
 _DOMAIN_IDS = itertools.cycle([1 + (os.getpid() + i) % 101 for i in range(101)])
@@ -167,3 +173,43 @@ def stop_all(processes: Sequence[Process]) -> None:
     """Stop processes in the reverse order of their start (consumers before producers)."""
     for process in reversed(processes):
         process.stop()
+
+
+def launch_file(name: str) -> pathlib.Path:
+    """The installed path of one of dock_bringup's launch files (`sim.launch.xml`, ...)."""
+    path = find_package_share('dock_bringup') / 'launch' / name
+    if not path.is_file():
+        known = sorted(p.name for p in path.parent.glob('*.launch.xml'))
+        raise BringupError(f'dock_bringup has no launch file {name}; it has: {known}')
+    return path
+
+
+def start_launch(path: pathlib.Path, args: Mapping[str, Any], env: dict[str, str],
+                 log_dir: pathlib.Path, prefix: str = '') -> tuple[list[Process], list[str]]:
+    """Start every node of a launch file; return the processes and the nodes skipped.
+
+    A node whose package is not installed (tf2_ros's static_transform_publisher, on the PyPI
+    wheels) is skipped and named in the second list; the caller says so. Each node's inline
+    `<param>`s go to log_dir/<prefix><name>.params.yaml, passed after its parameter files.
+    """
+    try:
+        launch = load_launch(path, args)
+    except LaunchError as exc:
+        raise BringupError(str(exc)) from None
+    log_dir.mkdir(parents=True, exist_ok=True)
+    env = {**env, **dict(launch.env)}
+    processes, skipped = [], []
+    for node in launch.nodes:
+        label = node.name or node.executable
+        try:
+            exe = executable(node.package, node.executable)
+        except BringupError:
+            skipped.append(f'{node.package}/{node.executable} ({label})')
+            continue
+        inline = None
+        if node.params:
+            inline = log_dir / f'{prefix}{label}.params.yaml'
+            inline.write_text(yaml.safe_dump({'/**': {'ros__parameters': node.parameters()}}))
+        argv = [str(exe), *node.args, *node.ros_args(inline)]
+        processes.append(Process(label, argv, env, log_dir / f'{prefix}{label}.log'))
+    return processes, skipped

@@ -1,11 +1,13 @@
 """Vision mode: the docking environment observed through the camera and the estimator.
 
-`make_env(**overrides)` wraps dock_sim's environment: after every reset and step it renders
+It lives with the simulator (it renders the world) and uses the robot's own perception
+(dock_perception), so the robot-side packages need no simulator. `make_env(**overrides)` wraps
+dock_sim's environment: after every reset and step it renders
 the robot's camera frame (noise, lighting and all), finds the square in it and estimates
 alpha and distance with the geometric estimator, and that estimate is the observation; when
 no square is found the previous observation is repeated and `info['visible']` is False. The
 task's rewards and ends stay the world's. Use it as `experiment --env
-dock_perception.vision_env:make_env`.
+dock_sim.vision_env:make_env`.
 """
 
 from __future__ import annotations
@@ -17,8 +19,9 @@ import numpy as np
 from dock_perception.camera_model import camera_from_info
 from dock_perception.estimators import GeometricEstimator
 from dock_perception.square_detector import SquareDetector
-from dock_sim import make_env as make_state_env
+
 from dock_sim.render import Renderer, Scene
+from dock_sim.world import make_env as make_state_env
 
 __all__ = ['VisionDockEnv', 'make_env']
 
@@ -28,6 +31,8 @@ class VisionDockEnv:
 
     def __init__(self, env: Any, scene: Scene | None = None, seed: int | None = None) -> None:
         self.env = env
+        self.config = env.config
+        """The world's configuration (its ceiling bounds what vision mode can reach)."""
         self.renderer = Renderer(scene=scene or Scene(), rng=np.random.default_rng(seed))
         camera = camera_from_info(self.renderer.camera.camera_info())
         self.detector = SquareDetector(camera=camera)

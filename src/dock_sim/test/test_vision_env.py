@@ -9,7 +9,7 @@ import sys
 
 import numpy as np
 
-from dock_perception.vision_env import make_env
+from dock_sim.vision_env import make_env
 
 
 def test_observations_are_perception_estimates_close_to_the_truth() -> None:
@@ -30,11 +30,11 @@ def test_observations_are_perception_estimates_close_to_the_truth() -> None:
 
 
 def test_the_experiment_runs_in_vision_mode(tmp_path) -> None:
-    """`experiment --env dock_perception.vision_env:make_env` learns and writes its summary."""
+    """`experiment --env dock_sim.vision_env:make_env` learns and writes its summary."""
     out = tmp_path / 'vision'
     result = subprocess.run(
         [sys.executable, '-m', 'dock_learning.experiment', '--env',
-         'dock_perception.vision_env:make_env', '--algorithms', 'lspi_plus', '--seeds', '1',
+         'dock_sim.vision_env:make_env', '--algorithms', 'lspi_plus', '--seeds', '1',
          '--trials', '5', '--eval-every', '5', '--eval-trials', '10', '--out', str(out),
          '--no-plot'], capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]

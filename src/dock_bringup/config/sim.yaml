@@ -1,0 +1,18 @@
+# Parameters of the simulated graphs (sim.launch.xml, serial_sim.launch.xml).
+# Node names are the nodes' own (sim, perception, learner, driver), in any namespace;
+# `ros2 param describe /learner <name>` tells what each means and allows.
+/**/sim:
+  ros__parameters:
+    camera_rate_hz: 10.0
+    square_size_m: 0.2
+    noise_std: 4.0
+/**/perception:
+  ros__parameters:
+    estimator: geometric
+    square_size_m: 0.2
+/**/learner:
+  ros__parameters:
+    # On sim time a loaded machine can stretch the gap between frames past 0.5 s.
+    obs_timeout_s: 1.0
+    eval_every: 5
+    eval_trials: 10

@@ -1,0 +1,36 @@
+<!-- The simulated graph: sim_node stands in for camera and Roomba; perception_node and
+     learner_node learn to dock online, on the simulator's clock.
+     ros2 launch dock_bringup sim.launch.xml real_time_factor:=3.0 -->
+<launch>
+  <arg name="namespace" default="" description="namespace of every node and topic"/>
+  <arg name="use_sim_time" default="true" description="run perception and learner on /clock"/>
+  <arg name="params_file" default="$(find-pkg-share dock_bringup)/config/sim.yaml"
+       description="parameter file of the nodes"/>
+  <arg name="algorithm" default="lspi_plus" description="the learner (learner_node algorithm)"/>
+  <arg name="real_time_factor" default="1.0" description="simulated seconds per wall second"/>
+  <arg name="seed" default="0" description="seed of the sim's starts and noise and of the learner"/>
+  <arg name="reset" default="teleport" description="teleport (the sim resets the robot) or drive"/>
+  <arg name="checkpoint_dir" default="" description="learner checkpoint folder; empty: none"/>
+  <arg name="fastdds_profile" default="$(find-pkg-share dock_bringup)/config/fastdds.xml"
+       description="Fast DDS profile (a shared-memory segment large enough for images)"/>
+  <set-env name="FASTRTPS_DEFAULT_PROFILES_FILE" value="$(var fastdds_profile)"/>
+
+  <node pkg="dock_sim" exec="sim_node" name="sim" namespace="$(var namespace)">
+    <param from="$(var params_file)"/>
+    <param name="real_time_factor" value="$(var real_time_factor)"/>
+    <param name="seed" value="$(var seed)"/>
+    <param name="reset" value="$(var reset)"/>
+  </node>
+  <node pkg="dock_perception" exec="perception_node" name="perception"
+        namespace="$(var namespace)">
+    <param from="$(var params_file)"/>
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+  </node>
+  <node pkg="dock_learning" exec="learner_node" name="learner" namespace="$(var namespace)">
+    <param from="$(var params_file)"/>
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+    <param name="algorithm" value="$(var algorithm)"/>
+    <param name="seed" value="$(var seed)"/>
+    <param name="checkpoint_dir" value="$(var checkpoint_dir)"/>
+  </node>
+</launch>
