@@ -6,7 +6,7 @@ VENV_STAMP := $(VENV)/.installed
 BUILD_STAMP := install/.built
 SOURCES := $(shell find src -type f -not -path '*/__pycache__/*' -not -path '*/.pytest_cache/*' -not -name '*.pyc')
 
-.PHONY: setup test demo bench lint clean
+.PHONY: setup test demo bench soak lint clean
 
 setup: $(BUILD_STAMP)
 
@@ -26,6 +26,9 @@ demo: setup
 
 bench: setup
 	scripts/run_bench.sh
+
+soak: setup
+	scripts/run_soak.sh $(ARGS)
 
 lint: setup
 	scripts/run_tests.sh tests/test_lint.py

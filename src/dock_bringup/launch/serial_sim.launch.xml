@@ -12,6 +12,8 @@
   <arg name="reset" default="teleport" description="teleport (the sim resets the robot) or drive"/>
   <arg name="serial_link" default="/tmp/virtual_roomba"
        description="path of the virtual Roomba's serial port (driver_node's port)"/>
+  <arg name="driver_port" default="$(var serial_link)"
+       description="the port driver_node opens (the virtual Roomba's, or a relay in between)"/>
   <arg name="checkpoint_dir" default="" description="learner checkpoint folder; empty: none"/>
   <arg name="fastdds_profile" default="$(find-pkg-share dock_bringup)/config/fastdds.xml"
        description="Fast DDS profile (a shared-memory segment large enough for images)"/>
@@ -25,7 +27,7 @@
     <param name="reset" value="$(var reset)"/>
   </node>
   <node pkg="roomba_driver" exec="driver_node" name="driver" namespace="$(var namespace)">
-    <param name="port" value="$(var serial_link)"/>
+    <param name="port" value="$(var driver_port)"/>
   </node>
   <node pkg="dock_perception" exec="perception_node" name="perception"
         namespace="$(var namespace)">
