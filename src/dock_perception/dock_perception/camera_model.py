@@ -26,6 +26,18 @@ DISTORTION_MODELS = {'plumb_bob': (4, 5, 8, 12, 14), 'rational_polynomial': (8, 
 _UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-12)
 
 
+def _undistort_points(pixels: np.ndarray, k: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Normalized coordinates (N, 1, 2) of pixels (N, 1, 2), iterated to _UNDISTORT_CRITERIA.
+
+    OpenCV's default of 5 iterations leaves 3e-6 of error in the normalized coordinates of
+    test_camera_model's plumb_bob camera (k1 -0.2), these criteria 2e-15. OpenCV 4 takes iteration criteria only through `undistortPointsIter`; OpenCV 5
+    dropped that function and gave `undistortPoints` a `criteria` argument instead.
+    """
+    if hasattr(cv2, 'undistortPointsIter'):
+        return cv2.undistortPointsIter(pixels, k, d, None, None, _UNDISTORT_CRITERIA)
+    return cv2.undistortPoints(pixels, k, d, None, None, None, _UNDISTORT_CRITERIA)
+
+
 @dataclasses.dataclass(frozen=True)
 class CameraModel:
     """Intrinsics and distortion of one camera, as a CameraInfo carries them."""
@@ -73,8 +85,7 @@ class CameraModel:
         pixels = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
         if self.fisheye:
             return self._fisheye_rays(pixels)
-        xy = cv2.undistortPoints(pixels.reshape(-1, 1, 2), self.k, self.d, None, None, None,
-                                 _UNDISTORT_CRITERIA).reshape(-1, 2)
+        xy = _undistort_points(pixels.reshape(-1, 1, 2), self.k, self.d).reshape(-1, 2)
         rays = np.column_stack([xy, np.ones(len(xy))])
         return rays / np.linalg.norm(rays, axis=1, keepdims=True)
 

@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# The core tests (every package test that needs no ROS, listed by scripts/core_tests.py) under
+# Ubuntu 24.04's stock stack: Python 3.12 and the versions pinned in constraints-noble.txt, in a
+# venv of their own (.venv-noble, made once and remade only when this script or the pins
+# change), with PYTHONPATH on the package sources and no rclpy anywhere. Extra arguments go to
+# pytest. The interpreter: $NOBLE_PYTHON, else python3.12 on PATH, else pyenv's 3.12.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+venv=.venv-noble
+stamp=$venv/.installed
+
+python=${NOBLE_PYTHON:-$(command -v python3.12 || ls -d /root/.pyenv/versions/3.12*/bin/python3.12 \
+  2>/dev/null | sort -V | tail -n 1 || true)}
+if [ -z "$python" ] || ! "$python" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 12))'; then
+  echo "stock tests: no Python 3.12 found (set NOBLE_PYTHON to one)" >&2
+  exit 1
+fi
+
+if [ ! -f "$stamp" ] || [ constraints-noble.txt -nt "$stamp" ] || [ scripts/run_stock_tests.sh -nt "$stamp" ]; then
+  echo "stock tests: creating $venv with $python and constraints-noble.txt (minutes, once)"
+  rm -rf "$venv"
+  "$python" -m venv "$venv"
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
+    -c constraints-noble.txt numpy scipy opencv-python-headless matplotlib PyYAML pyserial \
+    rosbags pytest
+  touch "$stamp"
+fi
+
+if "$venv/bin/python" -c 'import rclpy' 2>/dev/null; then
+  echo "stock tests: $venv must not hold rclpy" >&2
+  exit 1
+fi
+mapfile -t files < <("$venv/bin/python" scripts/core_tests.py)
+excluded=$("$venv/bin/python" scripts/core_tests.py --excluded | wc -l)
+echo "stock tests: $("$venv/bin/python" -c 'import sys, numpy, scipy, cv2, matplotlib, yaml
+print(f"Python {sys.version.split()[0]}, numpy {numpy.__version__}, scipy {scipy.__version__},",
+      f"OpenCV {cv2.__version__}, matplotlib {matplotlib.__version__}, PyYAML {yaml.__version__}")')"
+echo "stock tests: ${#files[@]} core test files; $excluded that need ROS left out" \
+  "(python scripts/core_tests.py --excluded names them)"
+pythonpath=$(printf '%s:' "$PWD"/src/*/ | sed 's/:$//')
+# Bytecode and caches stay out of the tree the main suite builds from.
+set +e
+PYTHONPATH=$pythonpath PYTHONDONTWRITEBYTECODE=1 MPLBACKEND=Agg \
+  "$venv/bin/python" -m pytest -p no:cacheprovider "${files[@]}" "$@" | tee "$venv/last-run.txt"
+status=${PIPESTATUS[0]}
+set -e
+summary=$(tail -n 1 "$venv/last-run.txt")
+echo "stock tests: ran ${summary//=/} under the stock stack"
+exit "$status"
