@@ -3,16 +3,22 @@
 # Ubuntu 24.04's stock stack: Python 3.12 and the versions pinned in constraints-noble.txt, in a
 # venv of their own (.venv-noble, made once and remade only when this script or the pins
 # change), with PYTHONPATH on the package sources and no rclpy anywhere. Extra arguments go to
-# pytest. The interpreter: $NOBLE_PYTHON, else python3.12 on PATH, else pyenv's 3.12.
+# pytest. The interpreter: $NOBLE_PYTHON, else pyenv's newest 3.12, else python3.12 on PATH.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=.venv-noble
 stamp=$venv/.installed
 
-python=${NOBLE_PYTHON:-$(command -v python3.12 || ls -d /root/.pyenv/versions/3.12*/bin/python3.12 \
-  2>/dev/null | sort -V | tail -n 1 || true)}
-if [ -z "$python" ] || ! "$python" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 12))'; then
-  echo "stock tests: no Python 3.12 found (set NOBLE_PYTHON to one)" >&2
+python=
+for candidate in ${NOBLE_PYTHON:-} $(ls -d /root/.pyenv/versions/3.12*/bin/python3.12 2>/dev/null \
+    | sort -rV) python3.12; do
+  if "$candidate" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 12))' 2>/dev/null; then
+    python=$candidate
+    break
+  fi
+done
+if [ -z "$python" ]; then
+  echo 'stock tests: no Python 3.12 found (set NOBLE_PYTHON to one)' >&2
   exit 1
 fi
 

@@ -8,15 +8,18 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>dock_interfaces</exec_depend>
   <exec_depend>dock_task</exec_depend>
   <exec_depend>dock_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>dock_sim</test_depend>
   <test_depend>python3-pytest</test_depend>

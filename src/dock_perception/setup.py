@@ -25,6 +25,7 @@ setup(
             'camera_node = dock_perception.camera_node:main',
             'perception_node = dock_perception.perception_node:main',
             'calibrate = dock_perception.calibrate:main',
+            'calibrate_camera = dock_perception.calibrate_camera:main',
         ],
     },
 )

@@ -25,7 +25,7 @@ from dock_perception.estimators import PaperCalibration, write_paper_calibration
 from dock_perception.frames import decode_image
 from dock_perception.square_detector import SquareDetector
 
-__all__ = ['load_view', 'main', 'measure']
+__all__ = ['load_view', 'main', 'measure', 'read_bag_images']
 
 
 def load_view(path: pathlib.Path, topic: str) -> tuple[list[np.ndarray], CameraModel | None]:
@@ -37,12 +37,29 @@ def load_view(path: pathlib.Path, topic: str) -> tuple[list[np.ndarray], CameraM
         return [image], None
     if not path.is_dir():
         raise FrameError(f'{path}: no such image file or bag directory')
-    from rosbags.highlevel import AnyReader  # only bag snippets need rosbags
+    frames, camera = read_bag_images(path, topic)
+    if not frames:
+        raise FrameError(f'bag {path} has no images on {topic}')
+    return frames, camera
+
+
+def read_bag_images(path: pathlib.Path, topic: str
+                    ) -> tuple[list[np.ndarray], CameraModel | None]:
+    """Return the bgr8 frames on a rosbag2 bag's image topic, and its first calibrated camera.
+
+    The camera comes from the `camera_info` topic beside the image topic, if there is one.
+    """
+    from rosbags.highlevel import AnyReader, AnyReaderError  # only bags need rosbags
     from rosbags.typesys import Stores, get_typestore
 
     frames, camera = [], None
     info_topic = topic.rsplit('/', 1)[0] + '/camera_info'
-    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+    try:
+        reader = AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY))
+        reader.open()
+    except (AnyReaderError, OSError) as exc:
+        raise FrameError(f'{path} is not a readable rosbag2 bag: {exc}') from exc
+    try:
         connections = [c for c in reader.connections if c.topic in (topic, info_topic)]
         for connection, _, raw in reader.messages(connections=connections):
             msg = reader.deserialize(raw, connection.msgtype)
@@ -52,8 +69,8 @@ def load_view(path: pathlib.Path, topic: str) -> tuple[list[np.ndarray], CameraM
             elif camera is None and np.any(msg.k):
                 camera = CameraModel(msg.width, msg.height, np.reshape(msg.k, (3, 3)),
                                      np.asarray(msg.d), msg.distortion_model)
-    if not frames:
-        raise FrameError(f'bag {path} has no images on {topic}')
+    finally:
+        reader.close()
     return frames, camera
 
 

@@ -23,12 +23,26 @@ __all__ = ['dump_camera_info_yaml', 'load_camera_info_yaml', 'path_of_url',
 
 
 def path_of_url(url: str) -> pathlib.Path:
-    """Return the file a camera_info_url names: `file:///abs/path.yaml` or a plain path."""
+    """Return the file a camera_info_url names, as camera_info_manager reads them.
+
+    `file:///abs/path.yaml`, a plain path, or `package://pkg/path.yaml` (the file `path.yaml`
+    in the installed share folder of the ROS package `pkg`).
+    """
     parsed = urlparse(url)
     if parsed.scheme in ('', 'file'):
         return pathlib.Path(unquote(parsed.path if parsed.scheme else url))
+    if parsed.scheme == 'package':
+        # Only package:// needs the ament index, so the other forms work without ROS.
+        from ament_index_python.packages import (get_package_share_directory,
+                                                 PackageNotFoundError)
+        try:
+            share = get_package_share_directory(parsed.netloc)
+        except (PackageNotFoundError, ValueError, OSError) as exc:
+            raise CameraModelError(f'camera_info_url {url!r}: no installed ROS package '
+                                   f'{parsed.netloc!r} ({exc})') from None
+        return pathlib.Path(share) / unquote(parsed.path).lstrip('/')
     raise CameraModelError(f'unsupported camera_info_url scheme {parsed.scheme!r} in {url!r}; '
-                           'use file:///path/to/camera.yaml')
+                           'use file:///path/to/camera.yaml or package://pkg/path/camera.yaml')
 
 
 def _matrix(doc: dict[str, Any], key: str, rows: int, cols: int | None = None) -> np.ndarray:

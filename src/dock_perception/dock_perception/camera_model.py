@@ -30,8 +30,9 @@ def _undistort_points(pixels: np.ndarray, k: np.ndarray, d: np.ndarray) -> np.nd
     """Normalized coordinates (N, 1, 2) of pixels (N, 1, 2), iterated to _UNDISTORT_CRITERIA.
 
     OpenCV's default of 5 iterations leaves 3e-6 of error in the normalized coordinates of
-    test_camera_model's plumb_bob camera (k1 -0.2), these criteria 2e-15. OpenCV 4 takes iteration criteria only through `undistortPointsIter`; OpenCV 5
-    dropped that function and gave `undistortPoints` a `criteria` argument instead.
+    test_camera_model's plumb_bob camera (k1 -0.2), these criteria 2e-15. OpenCV 4 takes
+    iteration criteria only through `undistortPointsIter`; OpenCV 5 dropped that function and
+    gave `undistortPoints` a `criteria` argument instead.
     """
     if hasattr(cv2, 'undistortPointsIter'):
         return cv2.undistortPointsIter(pixels, k, d, None, None, _UNDISTORT_CRITERIA)
@@ -66,8 +67,10 @@ class CameraModel:
             raise CameraModelError(
                 f'{self.distortion_model} takes {DISTORTION_MODELS[self.distortion_model]} '
                 f'coefficients, got {d.size}')
-        if k.shape != (3, 3) or not np.all(np.isfinite(k)) or not np.all(np.isfinite(d)):
+        if k.shape != (3, 3) or not np.all(np.isfinite(k)):
             raise CameraModelError(f'K must be a finite 3x3 matrix, got {k.tolist()}')
+        if not np.all(np.isfinite(d)):
+            raise CameraModelError(f'D must be finite, got {d.tolist()}')
         if not (k[0, 0] > 0 and k[1, 1] > 0):
             raise CameraModelError(f'focal lengths must be positive, got {k[0, 0]}, {k[1, 1]}')
         if self.width <= 0 or self.height <= 0:

@@ -1,23 +1,23 @@
 """camera_node: frames from a V4L2 device, a video file or a network stream, published.
 
-Publishes `camera/image_raw` (bgr8) and `camera/camera_info` with the same stamp, with
-sensor-data QoS. The camera model comes from `camera_info_url` (a camera_info YAML file); without
-one the CameraInfo is the uncalibrated all-zero one, as ROS camera drivers publish. When the
-source cannot be opened or stops delivering (a device unplugged) the node says so, retries every
-`reconnect_period_s` and resumes publishing when the source is back.
+Publishes `camera/image_raw` (bgr8) and `camera/camera_info` with the same stamp, reliable as
+REP-2003 asks of a sensor driver (so RViz's defaults see them; best-effort subscribers match
+too). The camera model comes from `camera_info_url` (a camera_info YAML file, as `file://`,
+a path or `package://`); without one the CameraInfo is the uncalibrated all-zero one, as ROS
+camera drivers publish. When the source cannot be opened or stops delivering (a device
+unplugged) the node says so, retries every `reconnect_period_s` and resumes publishing when the
+source is back.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import sys
 
-import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
+from dock_ros.params import declare_params, Param
+from dock_ros.qos import SENSOR_PUB_QOS
+from dock_ros.run import run_node
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
 
 from dock_perception.camera_info_yaml import path_of_url, read_camera_info_yaml
@@ -25,39 +25,37 @@ from dock_perception.errors import DockPerceptionError, SourceError
 from dock_perception.ros_conversions import bgr_to_image, model_to_camera_info
 from dock_perception.video_source import VideoSource
 
+PARAMS = {
+    'source': Param('/dev/video0', 'V4L2 device (/dev/video0 or an index), video file path, '
+                    'or stream URL (rtsp://...)'),
+    'width': Param(640, 'published width in pixels (frames are resized to it); 0 keeps the '
+                   "source's", low=0, high=16384),
+    'height': Param(480, "published height in pixels; 0 keeps the source's", low=0,
+                    high=16384),
+    'rate_hz': Param(30.0, 'frames published per second', low=0.0, low_open=True, high=1000.0),
+    'frame_id': Param('camera_optical_frame', 'frame_id of camera/image_raw and '
+                      'camera/camera_info'),
+    'camera_info_url': Param('', 'camera_info YAML: file:///path/camera.yaml, a path, or '
+                             'package://pkg/path/camera.yaml; empty: uncalibrated'),
+    'loop': Param(True, 'start a video file again when it ends'),
+    'reconnect_period_s': Param(2.0, 'seconds between attempts to reopen a failed source',
+                                low=0.0, low_open=True),
+}
+"""The node's parameters: default, description and what is allowed (read once at start)."""
+
 
 @dataclasses.dataclass(frozen=True)
 class CameraParams:
-    """The node's parameters, read once at start."""
+    """The node's parameters, read once at start; PARAMS says what each means."""
 
-    source: str = '/dev/video0'
-    """A V4L2 device (/dev/video0 or an index), a video file, or a stream URL (rtsp://...)."""
-    width: int = 640
-    """Published width in pixels (frames are resized to it); 0 keeps the source's."""
-    height: int = 480
-    """Published height in pixels; 0 keeps the source's."""
-    rate_hz: float = 30.0
-    """Frames published per second."""
-    frame_id: str = 'camera_optical_frame'
-    """frame_id of both messages."""
-    camera_info_url: str = ''
-    """camera_info YAML file (file:///path or a path); empty: uncalibrated CameraInfo."""
-    loop: bool = True
-    """Start a video file again at its end."""
-    reconnect_period_s: float = 2.0
-    """Seconds between attempts to open a source that failed."""
-
-
-_DESCRIPTIONS = {
-    'source': 'V4L2 device (/dev/video0 or an index), video file path, or stream URL',
-    'width': 'published width in pixels; 0 keeps the source width',
-    'height': 'published height in pixels; 0 keeps the source height',
-    'rate_hz': 'frames published per second',
-    'frame_id': 'frame_id of camera/image_raw and camera/camera_info',
-    'camera_info_url': 'camera_info YAML (file:///path/camera.yaml); empty: uncalibrated',
-    'loop': 'start a video file again when it ends',
-    'reconnect_period_s': 'seconds between attempts to reopen a failed source',
-}
+    source: str
+    width: int
+    height: int
+    rate_hz: float
+    frame_id: str
+    camera_info_url: str
+    loop: bool
+    reconnect_period_s: float
 
 
 class CameraNode(Node):
@@ -65,23 +63,13 @@ class CameraNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('camera', **kwargs)
-        defaults = CameraParams()
-        for field in dataclasses.fields(CameraParams):
-            self.declare_parameter(field.name, getattr(defaults, field.name),
-                                   ParameterDescriptor(description=_DESCRIPTIONS[field.name]))
-        self.params = CameraParams(**{
-            f.name: self.get_parameter(f.name).value for f in dataclasses.fields(CameraParams)})
-        p = self.params
-        if not p.rate_hz > 0:
-            raise ValueError(f'rate_hz must be positive, got {p.rate_hz}')
+        self.params = p = CameraParams(**declare_params(self, PARAMS))
         self._model = None
         if p.camera_info_url:
             _, self._model = read_camera_info_yaml(path_of_url(p.camera_info_url))
         self._source = VideoSource(p.source, p.width, p.height, p.loop)
-        self._image_pub = self.create_publisher(Image, 'camera/image_raw',
-                                                qos_profile_sensor_data)
-        self._info_pub = self.create_publisher(CameraInfo, 'camera/camera_info',
-                                               qos_profile_sensor_data)
+        self._image_pub = self.create_publisher(Image, 'camera/image_raw', SENSOR_PUB_QOS)
+        self._info_pub = self.create_publisher(CameraInfo, 'camera/camera_info', SENSOR_PUB_QOS)
         self._retry_at = None
         self._ended = False
         self._frames = 0
@@ -133,20 +121,7 @@ class CameraNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = CameraNode()
-    except (ValueError, DockPerceptionError) as exc:
-        rclpy.logging.get_logger('camera').fatal(f'cannot start: {exc}')
-        rclpy.try_shutdown()
-        sys.exit(2)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(CameraNode, args, name='camera', refusals=(DockPerceptionError,))
 
 
 if __name__ == '__main__':

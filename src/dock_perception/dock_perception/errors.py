@@ -17,6 +17,11 @@ class CameraModelError(DockPerceptionError, ValueError):
 class FrameError(DockPerceptionError, ValueError):
     """An image that cannot be read: empty, wrong shape, unsupported encoding, bad step."""
 
+    def __init__(self, message: str, kind: str = 'frame') -> None:
+        super().__init__(message)
+        self.kind = kind
+        """What is wrong, in a word (`encoding`, `empty`, `step`, `size`, `frame`)."""
+
 
 class CalibrationError(DockPerceptionError, ValueError):
     """A paper-estimator calibration that is missing, malformed or degenerate."""

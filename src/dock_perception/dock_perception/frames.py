@@ -18,9 +18,9 @@ def decode_image(height: int, width: int, encoding: str, step: int, data: bytes 
     """Return a bgr8 HxWx3 array for an image buffer; raise FrameError when it is not one."""
     if encoding not in CHANNELS:
         raise FrameError(f'unsupported encoding {encoding!r}; accepted: '
-                         f'{", ".join(CHANNELS)}')
+                         f'{", ".join(CHANNELS)}', 'encoding')
     if height <= 0 or width <= 0:
-        raise FrameError(f'empty image: {width}x{height}')
+        raise FrameError(f'empty image: {width}x{height}', 'empty')
     channels = CHANNELS[encoding]
     row = width * channels
     if isinstance(data, np.ndarray):
@@ -29,10 +29,10 @@ def decode_image(height: int, width: int, encoding: str, step: int, data: bytes 
         buffer = np.frombuffer(data, dtype=np.uint8)
     if step < row:
         raise FrameError(f'step {step} is shorter than a row of {width} {encoding} pixels '
-                         f'({row} bytes)')
+                         f'({row} bytes)', 'step')
     if buffer.size != step * height:
         raise FrameError(f'data holds {buffer.size} bytes, but {height} rows of step {step} '
-                         f'need {step * height}')
+                         f'need {step * height}', 'size')
     pixels = buffer.reshape(height, step)[:, :row].reshape(height, width, channels)
     if encoding == 'bgr8':
         return np.ascontiguousarray(pixels)

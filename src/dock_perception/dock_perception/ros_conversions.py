@@ -64,10 +64,14 @@ def model_to_camera_info(model: CameraModel, stamp: Time, frame_id: str) -> Came
     return msg
 
 
-def observation(header: Header, estimate: Estimate | None) -> DockObservation:
-    """Return the DockObservation of an estimate (None: not visible, alpha and distance NaN)."""
+def observation(header: Header, estimate: Estimate | None, frame_id: str) -> DockObservation:
+    """Return the DockObservation of an estimate (None: not visible, alpha and distance NaN).
+
+    The stamp is the image's (header's); frame_id names the robot frame the values are in.
+    """
     msg = DockObservation()
-    msg.header = header
+    msg.header.stamp = header.stamp
+    msg.header.frame_id = frame_id
     if estimate is None:
         msg.visible, msg.partial = False, False
         msg.alpha = msg.distance = math.nan

@@ -47,6 +47,8 @@ def test_fisheye_rays_reach_beyond_90_degrees() -> None:
     ({'d': np.zeros(3)}, 'takes'),
     ({'k': np.diag([0.0, 200.0, 1.0])}, 'focal lengths must be positive'),
     ({'k': np.eye(2)}, '3x3'),
+    ({'k': np.diag([np.nan, 200.0, 1.0])}, 'K must be a finite 3x3 matrix'),
+    ({'d': np.array([0.0, np.nan, 0.0, 0.0, 0.0])}, r'D must be finite, got \[0.0, nan'),
     ({'width': 0}, 'image size'),
 ])
 def test_bad_camera_models_are_refused(kwargs: dict, match: str) -> None:
@@ -125,10 +127,14 @@ def test_the_shipped_camera_file_is_dock_sims_fisheye() -> None:
 
 
 def test_camera_info_url_forms(tmp_path: pathlib.Path) -> None:
-    """file:// URLs and plain paths name files; other schemes are refused clearly."""
+    """file:// URLs and plain paths name files; unknown schemes are refused clearly.
+
+    package:// needs the ament index: test_nodes tests it.
+    """
     assert path_of_url('file:///tmp/a%20b.yaml') == pathlib.Path('/tmp/a b.yaml')
     assert path_of_url('/tmp/c.yaml') == pathlib.Path('/tmp/c.yaml')
-    with pytest.raises(CameraModelError, match="unsupported camera_info_url scheme 'package'"):
-        path_of_url('package://dock_perception/config/camera.yaml')
+    with pytest.raises(CameraModelError, match="unsupported camera_info_url scheme 'http'.*"
+                       'package://'):
+        path_of_url('http://example.invalid/camera.yaml')
     with pytest.raises(CameraModelError, match='cannot read camera_info file'):
         read_camera_info_yaml(tmp_path / 'missing.yaml')

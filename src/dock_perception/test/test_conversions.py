@@ -76,13 +76,15 @@ def test_camera_info_round_trip_and_uncalibrated() -> None:
 
 
 def test_observation_messages() -> None:
-    """No estimate: visible false and NaNs; an estimate: its values and the image's header."""
+    """No estimate: visible false and NaNs; an estimate: its values, the image's stamp."""
     header = Header(frame_id='cam')
     header.stamp.sec, header.stamp.nanosec = 12, 345
-    empty = observation(header, None)
+    empty = observation(header, None, 'base_link')
     assert not empty.visible and math.isnan(empty.alpha) and math.isnan(empty.distance)
-    full = observation(header, Estimate(0.25, 1.5, True))
+    full = observation(header, Estimate(0.25, 1.5, True), 'robot/base_link')
     assert full.visible and full.partial and full.header.stamp.nanosec == 345
+    assert (full.header.stamp.sec, full.header.frame_id) == (12, 'robot/base_link')
+    assert empty.header.frame_id == 'base_link' and header.frame_id == 'cam'
     assert full.alpha == pytest.approx(0.25) and full.distance == pytest.approx(1.5)
 
 
