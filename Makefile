@@ -20,6 +20,7 @@ $(BUILD_STAMP): $(VENV_STAMP) $(SOURCES) colcon.meta scripts/build.sh
 
 test: setup
 	scripts/run_tests.sh
+	scripts/run_stock_tests.sh -q
 
 demo: setup
 	scripts/run_demo.sh
