@@ -8,6 +8,11 @@ parts, and a core test that reaches one fails loudly where ROS is absent.
 
     python scripts/core_tests.py             # the core test files, one a line
     python scripts/core_tests.py --excluded  # the others, each with the import that needs ROS
+    python scripts/core_tests.py --deselect  # single tests of core files that need the build
+
+A test of a core file that runs an executable colcon installed is not core either: the
+installed entry points belong to the interpreter that built them. Those are listed by name in
+DESELECTED, each with the reason.
 """
 
 from __future__ import annotations
@@ -21,6 +26,10 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 ROS_MODULES = {'ament_index_python', 'builtin_interfaces', 'dock_ros', 'launch', 'launch_ros',
                'rcl_interfaces', 'rclpy', 'rosidl_runtime_py', 'tf2_ros'}
 ROS_SUFFIXES = ('_msgs', '_srvs', '_interfaces')
+DESELECTED = {
+    'src/dock_learning/test/test_experiment.py::test_installed_executable_runs':
+        "runs install/'s experiment, whose entry point is registered for the build's Python",
+}
 
 
 def _module_level_imports(path: pathlib.Path) -> list[str]:
@@ -90,7 +99,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--excluded', action='store_true',
                         help='list the test files that need ROS, with the import that does')
+    parser.add_argument('--deselect', action='store_true',
+                        help='list the tests of core files that need the colcon build')
     args = parser.parse_args(argv)
+    if args.deselect:
+        for test in DESELECTED:
+            print(test)
+        return 0
     for test in test_files():
         chain = ros_import(test)
         if args.excluded and chain is not None:

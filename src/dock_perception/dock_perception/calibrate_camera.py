@@ -79,13 +79,20 @@ def board_points(board: tuple[int, int], square_m: float) -> np.ndarray:
 
 
 def find_corners(image: np.ndarray, board: tuple[int, int]) -> np.ndarray | None:
-    """The chessboard's inner corners in an image (N, 1, 2), refined; None where not found."""
+    """The chessboard's inner corners in an image (N, 1, 2), refined; None where not found.
+
+    OpenCV's classic detector first, its sub-pixel refinement after; where it finds nothing,
+    the sector-based detector (`findChessboardCornersSB`, sub-pixel itself), which also
+    finds a strongly tilted board through a fisheye (OpenCV 4.6's classic detector missed
+    two of test_calibrate_camera's ten fisheye views).
+    """
     grey = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image
     flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
     found, corners = cv2.findChessboardCorners(grey, board, flags=flags)
-    if not found:
-        return None
-    return cv2.cornerSubPix(grey, corners, (5, 5), (-1, -1), _SUBPIX_CRITERIA)
+    if found:
+        return cv2.cornerSubPix(grey, corners, (5, 5), (-1, -1), _SUBPIX_CRITERIA)
+    found, corners = cv2.findChessboardCornersSB(grey, board)
+    return corners.reshape(-1, 1, 2).astype(np.float32) if found else None
 
 
 def calibrate(views: list[np.ndarray], size: tuple[int, int], board: tuple[int, int],
