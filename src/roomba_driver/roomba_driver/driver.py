@@ -4,12 +4,18 @@
 there is none, reads the sensor stream, decides the link state and sends the wheel command the
 safety rules allow. The rules:
 
+- a command that is not finite or asks more than a Roomba can do is refused: it counts as no
+  command (the last valid one times out as usual);
 - no motion command unless the link is up (a valid frame arrived within `link_timeout_s`);
 - wheels stopped once no command came for `cmd_timeout_s` (the OI has no watchdog of its own);
 - after the link comes back, or after a hazard, only a command newer than that event drives;
 - in safe mode, no motion while a cliff or wheel drop is seen, and no forward motion while a
   bumper is pressed (backing off and turning stay allowed);
 - on shutdown the wheels are stopped, the stream paused and the robot put in Passive.
+
+With `turn_mode='dither'` the wheel speeds sent alternate, tick by tick, between the steps a
+wheel controller working in `wheel_quantum_mm_s` steps can make, so that their mean is the
+commanded speed (see `kinematics.WheelDither`).
 """
 
 from __future__ import annotations
@@ -22,13 +28,16 @@ from typing import Any, Callable, NamedTuple
 import serial
 
 from roomba_driver import oi
-from roomba_driver.kinematics import twist_to_wheels, WheelSpeeds
+from roomba_driver.kinematics import (check_command, Refusal, twist_to_wheels, WheelDither,
+                                      WHEEL_QUANTUM_MM_S, WheelSpeeds)
 
 STREAM_IDS = (7, 9, 10, 11, 12, 21, 22, 23, 25, 26, 34, 35, 43, 44)
 """The packets streamed from the robot: hazards, battery, docking, mode, encoders."""
 
 STOPPED = WheelSpeeds(0, 0)
 MODE_RETRY_S = 0.2
+MODES = ('safe', 'full')
+TURN_MODES = ('direct', 'dither')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,14 +58,22 @@ class DriverConfig:
     """First wait before reopening a lost port; it doubles on each failure."""
     reconnect_max_s: float = 2.0
     """Longest wait between reopening attempts."""
+    turn_mode: str = 'direct'
+    """'direct': send each command's wheel speeds; 'dither': alternate them between the
+    wheel controller's speed steps so their mean is right (for a robot that quantises)."""
+    wheel_quantum_mm_s: float = WHEEL_QUANTUM_MM_S
+    """The wheel controller's speed step, for turn_mode 'dither'."""
 
     def __post_init__(self) -> None:
-        if self.mode not in ('safe', 'full'):
+        if self.mode not in MODES:
             raise ValueError(f"mode must be 'safe' or 'full', not {self.mode!r}")
+        if self.turn_mode not in TURN_MODES:
+            raise ValueError(f"turn_mode must be 'direct' or 'dither', not {self.turn_mode!r}")
         if self.baud not in oi.BAUD_CODES:
             raise ValueError(f'baud {self.baud} is not an OI rate {sorted(oi.BAUD_CODES)}')
-        for name in ('cmd_timeout_s', 'link_timeout_s', 'reconnect_min_s', 'reconnect_max_s'):
-            if getattr(self, name) <= 0.0:
+        for name in ('cmd_timeout_s', 'link_timeout_s', 'reconnect_min_s', 'reconnect_max_s',
+                     'wheel_quantum_mm_s'):
+            if not getattr(self, name) > 0.0:
                 raise ValueError(f'{name} must be positive')
 
 
@@ -114,12 +131,25 @@ class RoombaDriver:
         self._sent: WheelSpeeds | None = None
         self._mode_sent_at = float('-inf')
         self._mode_command = oi.safe() if config.mode == 'safe' else oi.full()
+        self._dither = (WheelDither(config.wheel_quantum_mm_s)
+                        if config.turn_mode == 'dither' else None)
+        self.refused: dict[str, int] = {}
+        """Refused commands so far, by kind."""
 
-    def command(self, linear_m_s: float, angular_rad_s: float) -> None:
-        """Take a velocity command (REP-103), stamped now."""
+    def command(self, linear_m_s: float, angular_rad_s: float) -> Refusal | None:
+        """Take a velocity command (REP-103), stamped now; return why it was refused, if it was.
+
+        A refused command counts as no command: it neither moves the robot nor keeps an
+        earlier command alive.
+        """
+        refusal = check_command(linear_m_s, angular_rad_s)
+        if refusal is not None:
+            self.refused[refusal.kind] = self.refused.get(refusal.kind, 0) + 1
+            return refusal
         self._cmd = twist_to_wheels(linear_m_s, angular_rad_s)
         self._cmd_forward = linear_m_s > 0.0
         self._cmd_time = self._clock()
+        return None
 
     def command_age_s(self) -> float | None:
         """Seconds since the last command, None before the first."""
@@ -208,6 +238,11 @@ class RoombaDriver:
             self._sent = None
             if not self._send(self._mode_command):
                 return
+        if self._dither is not None:
+            if wanted == STOPPED:
+                self._dither.reset()
+            else:
+                wanted = self._dither.next(wanted)
         if wanted != self._sent and self._send(oi.drive_direct(wanted.right_mm_s,
                                                                 wanted.left_mm_s)):
             self._sent = wanted

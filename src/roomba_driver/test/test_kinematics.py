@@ -7,8 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from roomba_driver.kinematics import (COUNTS_PER_REV, encoder_delta, Odometry,
-                                      twist_to_wheels, WheelSpeeds)
+from roomba_driver.kinematics import (check_command, COUNTS_PER_REV, covariance_6x6,
+                                      encoder_delta, MAX_TURN_RATE_RAD_S, odom_transform,
+                                      Odometry, Pose2D, quantise, quaternion_from_yaw,
+                                      twist_to_wheels, WheelDither, WheelSpeeds,
+                                      yaw_from_quaternion)
 
 WHEEL_CIRCUMFERENCE_M = math.pi * 0.072
 
@@ -98,3 +101,125 @@ def test_velocity_is_smoothed_over_jittery_polls() -> None:
         counts = round(counts_per_s * newest)
         speeds.append(odom.update(counts, counts, poll).linear_m_s)
     assert all(v == pytest.approx(0.2, rel=0.1) for v in speeds[20:])
+
+
+@pytest.mark.parametrize('linear, angular, kind', [
+    (math.nan, 0.0, 'not_finite'),
+    (0.1, math.inf, 'not_finite'),
+    (-math.inf, 0.0, 'not_finite'),
+    (1e308, 0.0, 'speed'),
+    (-0.51, 0.0, 'speed'),
+    (0.0, 4.3, 'turn_rate'),
+    (0.0, -1e6, 'turn_rate'),
+])
+def test_commands_beyond_the_robot_are_refused(linear: float, angular: float,
+                                               kind: str) -> None:
+    """Non-finite twists and twists beyond 0.5 m/s or 4.26 rad/s are refused, by kind."""
+    refusal = check_command(linear, angular)
+    assert refusal is not None and refusal.kind == kind
+    assert ('is not finite' if kind == 'not_finite' else 'exceeds') in refusal.reason
+
+
+@pytest.mark.parametrize('linear, angular', [
+    (0.0, 0.0), (0.5, 0.0), (-0.5, 0.0), (0.1, math.radians(5)), (0.0, MAX_TURN_RATE_RAD_S),
+    (0.5, 2.0),
+])
+def test_commands_a_roomba_can_do_are_accepted(linear: float, angular: float) -> None:
+    """Twists within the limits pass (one beyond a wheel's 500 mm/s is scaled, not refused)."""
+    assert check_command(linear, angular) is None
+
+
+def test_quantise_rounds_to_the_nearest_step() -> None:
+    """A 28.5 mm/s controller makes 89.75 -> 85.5, 110.25 -> 114 and -100 -> -114."""
+    assert quantise(89.75, 28.5) == pytest.approx(85.5)
+    assert quantise(110.25, 28.5) == pytest.approx(114.0)
+    assert quantise(-100.0, 28.5) == pytest.approx(-114.0)
+    assert quantise(0.0, 28.5) == 0.0
+
+
+@pytest.mark.parametrize('target', [WheelSpeeds(90, 110), WheelSpeeds(110, 90),
+                                    WheelSpeeds(-110, -90), WheelSpeeds(7, -13),
+                                    WheelSpeeds(490, 500)])
+def test_dither_sends_steps_whose_mean_is_the_target(target: WheelSpeeds) -> None:
+    """Each speed sent is a step (to the mm/s); over 1 s of 15 ms ticks their mean is right."""
+    dither = WheelDither(28.5)
+    ticks = 66
+    sent = [dither.next(target) for _ in range(ticks)]
+    for wheel in (0, 1):
+        speeds = [s[wheel] for s in sent]
+        steps = {round(v / 28.5) for v in speeds}
+        assert all(abs(v - 28.5 * round(v / 28.5)) <= 0.5 for v in speeds)
+        assert len(steps) <= 2
+        made = sum(quantise(v, 28.5) for v in speeds) / ticks
+        limit = 28.5 * (500 // 28.5)
+        assert made == pytest.approx(max(-limit, min(limit, target[wheel])), abs=28.5 / ticks
+                                     + 0.01)
+
+
+def test_dither_reset_forgets_the_carried_error() -> None:
+    """After reset the next output is the plain nearest step again."""
+    dither = WheelDither(28.5)
+    first = dither.next(WheelSpeeds(100, 100))
+    dither.next(WheelSpeeds(100, 100))
+    dither.reset()
+    assert dither.next(WheelSpeeds(100, 100)) == first == WheelSpeeds(114, 114)
+
+
+@pytest.mark.parametrize('yaw', [0.0, 0.3, -1.2, math.pi / 2, 3.1, -3.1])
+def test_quaternion_from_yaw_round_trips(yaw: float) -> None:
+    """The quaternion is a unit rotation about z that gives the yaw back."""
+    x, y, z, w = quaternion_from_yaw(yaw)
+    assert (x, y) == (0.0, 0.0)
+    assert x * x + y * y + z * z + w * w == pytest.approx(1.0)
+    assert yaw_from_quaternion(x, y, z, w) == pytest.approx(yaw)
+
+
+def test_odom_transform_is_the_body_in_odom() -> None:
+    """The transform maps base_footprint's x axis onto the pose's heading, at the pose."""
+    transform = odom_transform(Pose2D(1.5, -0.25, math.pi / 2))
+    assert transform.translation == (1.5, -0.25, 0.0)
+    x, y, z, w = transform.rotation
+    # Rotate the body's unit x by the quaternion: a quarter turn left makes it odom's +y.
+    rotated_x = 1 - 2 * (y * y + z * z)
+    rotated_y = 2 * (x * y + w * z)
+    assert (rotated_x, rotated_y) == pytest.approx((0.0, 1.0))
+
+
+def test_pose_covariance_grows_with_distance_and_sideways_with_turning() -> None:
+    """Straight ahead: x variance grows as k d, y variance faster (heading error); none at rest."""
+    odom = Odometry(wheel_variance_m2_per_m=1e-4)
+    odom.update(0, 0, 0.0)
+    assert odom.update(0, 0, 0.1).pose_covariance == ((0.0,) * 3,) * 3
+    counts_per_m = 1.0 / (math.pi * 0.072) * COUNTS_PER_REV
+    covariances = []
+    for i in range(1, 101):
+        counts = round(counts_per_m * i / 100)
+        covariances.append(odom.update(counts, counts, 0.1 + i * 0.01).pose_covariance)
+    half, full = covariances[49], covariances[99]
+    # Along the track: the mean of two wheels' errors, each k * d: var = k * d / 2.
+    assert full[0][0] == pytest.approx(1e-4 * 1.0 / 2, rel=0.02)
+    assert full[0][0] == pytest.approx(2 * half[0][0], rel=0.05)
+    # The heading error k * 2d / b^2 grows linearly, so the sideways one grows as d^3.
+    assert full[2][2] == pytest.approx(1e-4 * 2.0 / 0.235 ** 2, rel=0.02)
+    assert full[1][1] == pytest.approx(8 * half[1][1], rel=0.1)
+    assert full[1][2] > 0.0 and full[0][1] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_velocity_variance_comes_from_the_window() -> None:
+    """At 0.2 m/s the speed's standard deviation is a few mm/s; the turn rate's is positive."""
+    odom = Odometry()
+    counts_per_s = 0.2 / WHEEL_CIRCUMFERENCE_M * COUNTS_PER_REV
+    for j in range(40):
+        counts = round(counts_per_s * 0.015 * j)
+        step = odom.update(counts, counts, 0.015 * j)
+    assert 0.0005 < math.sqrt(step.linear_variance) < 0.01
+    assert step.angular_variance == pytest.approx(step.linear_variance * 4 / 0.235 ** 2)
+
+
+def test_covariance_6x6_places_x_y_yaw() -> None:
+    """x, y and yaw go to rows/columns 0, 1 and 5; z, roll, pitch get a small variance."""
+    cov = covariance_6x6(((1.0, 2.0, 3.0), (2.0, 4.0, 5.0), (3.0, 5.0, 6.0)))
+    assert (cov[0], cov[1], cov[5], cov[7], cov[11], cov[35]) == (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
+    assert cov[30] == 3.0 and cov[31] == 5.0
+    assert all(0.0 < cov[7 * k] < 1e-3 for k in (2, 3, 4))
+    assert cov == [cov[6 * (i % 6) + i // 6] for i in range(36)]
