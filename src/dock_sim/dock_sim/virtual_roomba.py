@@ -7,6 +7,13 @@ and sends the requested sensor packets every 15 ms. In Safe mode a cliff, a whee
 Home Base stops the wheels and drops it to Passive, as the real robot does. Faults a Bluetooth
 link shows can be injected: garbage bytes, a cut frame, a silent link, the port vanishing.
 
+Two options, both off by default, make it more like a robot in a room: `wall_x_m`, a wall
+along the plane x = wall_x_m that the round body (radius `body_radius_m`) cannot cross, whose
+touch presses the bumper (the bits of packet 7, as the real bumper does; the robot does not
+stop for it by itself); and `wheel_quantum_mm_s`, a wheel speed controller that only makes
+multiples of that step (the Roomba's is reported to work in steps of about 28.5 mm/s), so a
+commanded speed is rounded to the nearest step before it moves the robot.
+
 Like the real robot it has no command watchdog: the last drive command persists, even while
 the link is down. It is written from the spec independently of roomba_driver's codec, so the
 two check each other. Nothing here imports rclpy.
@@ -29,6 +36,8 @@ import time
 import tty
 from typing import Callable
 
+from dock_task.robot import ROBOT
+
 WHEELBASE_MM = 235.0
 METRES_PER_COUNT = math.pi * 0.072 / 508.8
 PERIOD_S = 0.015
@@ -47,6 +56,13 @@ BAUD_RATES = {0: 300, 1: 600, 2: 1200, 3: 2400, 4: 4800, 5: 9600, 6: 14400, 7: 1
               8: 28800, 9: 38400, 10: 57600, 11: 115200}
 TERMIOS_SPEEDS = {getattr(termios, f'B{rate}'): rate for rate in BAUD_RATES.values()
                   if hasattr(termios, f'B{rate}')}
+
+REPORTED_WHEEL_QUANTUM_MM_S = 28.5
+"""The step the Roomba's wheel speed controller is reported to work in."""
+CONTACT_M = 0.001
+"""How close the body must be to the wall to touch it (press the bumper)."""
+BUMP_CENTRE_RAD = math.radians(10.0)
+"""A touch this close to straight ahead presses both halves of the bumper."""
 
 
 @dataclasses.dataclass
@@ -69,13 +85,25 @@ class VirtualRoomba:
 
     With `link_path` the port is a symlink at that path (like /dev/rfcomm0), which vanishes
     with `close_port()` and comes back, pointing at a new pty, with `reopen_port()`.
+    With `wall_x_m` the robot lives at x > wall_x_m behind a solid wall (in the docking world,
+    the square's wall is x = 0); with `wheel_quantum_mm_s` (0: off) each wheel's speed is the
+    nearest multiple of it.
     """
 
     def __init__(self, link_path: str | pathlib.Path | None = None, baud: int = 115200,
-                 period_s: float = PERIOD_S) -> None:
+                 period_s: float = PERIOD_S, *, wall_x_m: float | None = None,
+                 body_radius_m: float = ROBOT.body_radius_m,
+                 wheel_quantum_mm_s: float = 0.0) -> None:
+        if not wheel_quantum_mm_s >= 0.0:
+            raise ValueError(f'wheel_quantum_mm_s must be >= 0, not {wheel_quantum_mm_s}')
         self.link_path = pathlib.Path(link_path) if link_path is not None else None
         self.period_s = period_s
+        self.wall_x_m = wall_x_m
+        self.body_radius_m = body_radius_m
+        self.wheel_quantum_mm_s = wheel_quantum_mm_s
         self.world = World()
+        self._wheels_changed_at = self._integrated_at = time.monotonic()
+        self._bump_reported_at: float | None = None
         self._lock = threading.Lock()
         self._baud = baud
         self._mode = OFF
@@ -166,6 +194,33 @@ class VirtualRoomba:
             return self._wheels
 
     @property
+    def actual_wheels(self) -> tuple[float, float]:
+        """The (left, right) wheel speeds made, mm/s: the commanded ones, quantised if asked."""
+        with self._lock:
+            return self._made(self._wheels)
+
+    @property
+    def wheels_changed_at(self) -> float:
+        """When (time.monotonic()) the commanded wheel speeds last changed."""
+        with self._lock:
+            return self._wheels_changed_at
+
+    @property
+    def touching_wall(self) -> bool:
+        """The body touches the wall (always False without one)."""
+        with self._lock:
+            return self._touching()
+
+    @property
+    def bump_reported_at(self) -> float | None:
+        """When (time.monotonic()) the first frame carrying the present bump was streamed.
+
+        None while no bumper is pressed.
+        """
+        with self._lock:
+            return self._bump_reported_at
+
+    @property
     def pose(self) -> tuple[float, float, float]:
         """The integrated pose (x m, y m, heading rad, counter-clockwise positive)."""
         with self._lock:
@@ -175,6 +230,7 @@ class VirtualRoomba:
         """Place the robot (a simulator's reset); encoders keep counting from where they are."""
         with self._lock:
             self._pose = (x_m, y_m, theta_rad)
+            self._keep_out_of_the_wall()
 
     @property
     def streaming(self) -> list[int]:
@@ -226,8 +282,7 @@ class VirtualRoomba:
         return TERMIOS_SPEEDS.get(termios.tcgetattr(self._slave)[5])
 
     def _run(self) -> None:
-        last = time.monotonic()
-        next_tick = last + self.period_s
+        next_tick = time.monotonic() + self.period_s
         while not self._stopping.is_set():
             fds = [self._wake_r] + ([self._master] if self._master is not None else [])
             ready, _, _ = select.select(fds, [], [], max(0.0, next_tick - time.monotonic()))
@@ -238,8 +293,7 @@ class VirtualRoomba:
                 self._receive()
             now = time.monotonic()
             if now >= next_tick:
-                self._tick(now - last)
-                last = now
+                self._tick(now)
                 next_tick = max(next_tick + self.period_s, now)
 
     def _serve_calls(self) -> None:
@@ -282,7 +336,8 @@ class VirtualRoomba:
 
     def _execute(self, opcode: int, data: bytes) -> None:
         if opcode == 128:
-            self._mode, self._wheels = PASSIVE, (0, 0)
+            self._mode = PASSIVE
+            self._set_wheels((0, 0))
         elif self._mode == OFF:
             return
         elif opcode == 129:
@@ -292,15 +347,17 @@ class VirtualRoomba:
         elif opcode == 132:
             self._mode = FULL
         elif opcode == 173:
-            self._mode, self._wheels, self._stream_ids = OFF, (0, 0), []
+            self._mode, self._stream_ids = OFF, []
+            self._set_wheels((0, 0))
         elif opcode == 143:
-            self._mode, self._wheels = PASSIVE, (0, 0)
+            self._mode = PASSIVE
+            self._set_wheels((0, 0))
         elif opcode == 137 and self._mode in (SAFE, FULL):
             velocity, radius = struct.unpack('>hH', data)
-            self._wheels = _drive_wheels(velocity, radius)
+            self._set_wheels(_drive_wheels(velocity, radius))
         elif opcode == 145 and self._mode in (SAFE, FULL):
             right, left = struct.unpack('>hh', data)
-            self._wheels = (left, right)
+            self._set_wheels((left, right))
         elif opcode == 142:
             self._pending_out += self._packet_bytes(data[0])
         elif opcode == 149:
@@ -312,19 +369,24 @@ class VirtualRoomba:
         elif opcode == 150:
             self._paused = data[0] == 0
 
-    def _tick(self, dt: float) -> None:
+    def _tick(self, now: float) -> None:
         with self._lock:
             self._apply_safety()
-            self._integrate(dt)
+            self._advance(now)
             out = bytes(self._pending_out)
             self._pending_out.clear()
-            if self._stream_ids and not self._paused:
+            streaming = self._stream_ids and not self._paused
+            if streaming:
                 frame = self._frame()
                 if self._cut_next:
                     frame, self._cut_next = frame[:len(frame) // 2], False
                 out += frame
             if self._silent or self._line_speed() != self._baud:
                 return
+            if not self._bump_bits():
+                self._bump_reported_at = None
+            elif streaming and 7 in self._stream_ids and self._bump_reported_at is None:
+                self._bump_reported_at = time.monotonic()
         if out and self._master is not None:
             try:
                 os.write(self._master, out)
@@ -336,16 +398,57 @@ class VirtualRoomba:
         hazard = (w.wheel_drop_left or w.wheel_drop_right or w.cliff_left or w.cliff_front_left
                   or w.cliff_front_right or w.cliff_right or w.on_home_base)
         if self._mode == SAFE and hazard:
-            self._mode, self._wheels = PASSIVE, (0, 0)
+            self._mode = PASSIVE
+            self._set_wheels((0, 0))
+
+    def _set_wheels(self, wheels: tuple[int, int]) -> None:
+        if wheels != self._wheels:
+            now = time.monotonic()
+            # Motion up to now was at the old speeds: a command between two ticks counts from
+            # when it arrived, so speeds that change every tick average correctly.
+            self._advance(now)
+            self._wheels = wheels
+            self._wheels_changed_at = now
+
+    def _advance(self, now: float) -> None:
+        self._integrate(now - self._integrated_at)
+        self._integrated_at = now
+
+    def _made(self, wheels: tuple[int, int]) -> tuple[float, float]:
+        q = self.wheel_quantum_mm_s
+        if q == 0.0:
+            return float(wheels[0]), float(wheels[1])
+        return q * round(wheels[0] / q), q * round(wheels[1] / q)
+
+    def _touching(self) -> bool:
+        return (self.wall_x_m is not None
+                and self._pose[0] <= self.wall_x_m + self.body_radius_m + CONTACT_M)
+
+    def _keep_out_of_the_wall(self) -> None:
+        x, y, theta = self._pose
+        if self.wall_x_m is not None and x < self.wall_x_m + self.body_radius_m:
+            self._pose = (self.wall_x_m + self.body_radius_m, y, theta)
+
+    def _wall_bumps(self) -> tuple[bool, bool]:
+        """(left, right) halves of the bumper the wall presses: it covers the front half."""
+        if not self._touching():
+            return False, False
+        # Bearing of the contact point (straight towards -x) from the heading.
+        bearing = math.atan2(math.sin(math.pi - self._pose[2]), math.cos(math.pi - self._pose[2]))
+        if abs(bearing) > math.pi / 2:
+            return False, False
+        return bearing >= -BUMP_CENTRE_RAD, bearing <= BUMP_CENTRE_RAD
 
     def _integrate(self, dt: float) -> None:
-        left, right = self._wheels
+        left, right = self._made(self._wheels)
         d_left, d_right = left * dt / 1000.0, right * dt / 1000.0
         d_centre, d_theta = (d_left + d_right) / 2.0, (d_right - d_left) * 1000.0 / WHEELBASE_MM
         x, y, theta = self._pose
         mid = theta + d_theta / 2.0
         self._pose = (x + d_centre * math.cos(mid), y + d_centre * math.sin(mid),
                       math.atan2(math.sin(theta + d_theta), math.cos(theta + d_theta)))
+        # The wall stops the body; the wheels slip on, and the encoders count their turning.
+        self._keep_out_of_the_wall()
         self._counts[0] += d_left / METRES_PER_COUNT
         self._counts[1] += d_right / METRES_PER_COUNT
         self._distance_mm += d_centre * 1000.0
@@ -353,6 +456,10 @@ class VirtualRoomba:
         charging = self.world.on_home_base and self._mode == PASSIVE
         current_ma = 1500.0 if charging else -(150.0 + 0.6 * (abs(left) + abs(right)))
         self._charge_mah = min(3000.0, max(0.0, self._charge_mah + current_ma * dt / 3600.0))
+
+    def _bump_bits(self) -> int:
+        wall_left, wall_right = self._wall_bumps()
+        return (self.world.bump_right or wall_right) | (self.world.bump_left or wall_left) << 1
 
     def _frame(self) -> bytes:
         body = bytearray()
@@ -372,8 +479,7 @@ class VirtualRoomba:
         w = self.world
         charging = w.on_home_base and self._mode == PASSIVE
         if packet_id == 7:
-            return (w.bump_right | w.bump_left << 1 | w.wheel_drop_right << 2
-                    | w.wheel_drop_left << 3)
+            return self._bump_bits() | w.wheel_drop_right << 2 | w.wheel_drop_left << 3
         if packet_id in (9, 10, 11, 12):
             return int((w.cliff_left, w.cliff_front_left, w.cliff_front_right,
                         w.cliff_right)[packet_id - 9])
@@ -429,11 +535,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument('--link', help='also expose the port as a symlink at this path')
     parser.add_argument('--baud', type=int, default=115200,
                         choices=sorted(TERMIOS_SPEEDS.values()))
+    parser.add_argument('--wall-x', type=float, metavar='M',
+                        help='a solid wall along x = M (the robot lives at larger x)')
+    parser.add_argument('--wheel-quantum', type=float, default=0.0, metavar='MM_S',
+                        help='make wheel speeds in steps of MM_S (the Roomba is reported to '
+                        f'use {REPORTED_WHEEL_QUANTUM_MM_S}; default 0: exact)')
     args = parser.parse_args(argv)
     # A process started in the background by a non-interactive shell inherits SIGINT ignored,
     # and Python then leaves it ignored: take Ctrl-C back, it is how this tool is stopped.
     signal.signal(signal.SIGINT, signal.default_int_handler)
-    robot = VirtualRoomba(args.link, baud=args.baud)
+    robot = VirtualRoomba(args.link, baud=args.baud, wall_x_m=args.wall_x,
+                          wheel_quantum_mm_s=args.wheel_quantum)
     print(f'virtual Roomba on {robot.port}', flush=True)
     try:
         while True:

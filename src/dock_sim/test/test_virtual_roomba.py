@@ -266,3 +266,93 @@ def test_command_line_runs_until_ctrl_c(tmp_path: pathlib.Path) -> None:
     finally:
         process.kill()
         process.wait()
+
+
+def test_the_wall_stops_the_body_and_presses_the_bumper(tmp_path: pathlib.Path) -> None:
+    """Driving at the wall x = 0: the centre stops 0.17 m from it and both bumper bits are set."""
+    with VirtualRoomba(tmp_path / 'rfcomm0', wall_x_m=0.0) as robot, \
+            serial.Serial(robot.port, 115200, timeout=0) as port:
+        robot.set_pose(0.3, 0.5, math.pi)
+        port.write(START + FULL_OP + bytes([145, 0, 200, 0, 200]))
+        wait_for(lambda: robot.touching_wall, timeout_s=2.0)
+        time.sleep(0.2)
+        x, y, theta = robot.pose
+        assert x == pytest.approx(0.17, abs=1e-9) and y == pytest.approx(0.5, abs=1e-6)
+        assert robot.wheels == (200, 200) and robot.bump_reported_at is None
+        port.reset_input_buffer()
+        port.write(bytes([142, 7]))
+        assert read_for(port, 0.1) == bytes([0b0011])
+        port.write(bytes([145, 255, 56, 255, 56]))
+        wait_for(lambda: not robot.touching_wall)
+        port.reset_input_buffer()
+        port.write(bytes([142, 7]))
+        assert read_for(port, 0.1) == bytes([0])
+
+
+@pytest.mark.parametrize('heading_deg, bits', [(180.0, 0b11), (135.0, 0b10), (-135.0, 0b01),
+                                               (0.0, 0b00)])
+def test_the_side_of_the_bumper_follows_the_contact(tmp_path: pathlib.Path, heading_deg: float,
+                                                    bits: int) -> None:
+    """Facing the wall both halves; the wall on its left the left half; backing into it none."""
+    with VirtualRoomba(tmp_path / 'rfcomm0', wall_x_m=0.0) as robot, \
+            serial.Serial(robot.port, 115200, timeout=0) as port:
+        robot.set_pose(0.1, 0.0, math.radians(heading_deg))
+        assert robot.pose[0] == pytest.approx(0.17) and robot.touching_wall
+        port.write(START + bytes([142, 7]))
+        assert read_for(port, 0.1) == bytes([bits])
+
+
+def test_bump_reported_at_is_the_first_streamed_frame(tmp_path: pathlib.Path) -> None:
+    """The time of the first frame with a bump is kept while it lasts, cleared after."""
+    with VirtualRoomba(tmp_path / 'rfcomm0') as robot, \
+            serial.Serial(robot.port, 115200, timeout=0) as port:
+        port.write(START + bytes([148, 1, 7]))
+        read_for(port, 0.05)
+        before = time.monotonic()
+        robot.world.bump_right = True
+        wait_for(lambda: robot.bump_reported_at is not None)
+        first = robot.bump_reported_at
+        assert before <= first <= before + 0.05
+        assert frames(read_for(port, 0.05))[-1][3] == 1
+        assert robot.bump_reported_at == first
+        robot.world.bump_right = False
+        wait_for(lambda: robot.bump_reported_at is None)
+
+
+def test_the_wheel_quantum_rounds_each_wheel(tmp_path: pathlib.Path) -> None:
+    """With a 28.5 mm/s quantum, 90 and 110 mm/s are made as 85.5 and 114: a 6.9 deg/s turn."""
+    with VirtualRoomba(tmp_path / 'rfcomm0', wheel_quantum_mm_s=28.5) as robot, \
+            serial.Serial(robot.port, 115200, timeout=0) as port:
+        port.write(START + FULL_OP + bytes([145, 0, 110, 0, 90]))
+        wait_for(lambda: robot.wheels == (90, 110))
+        assert robot.actual_wheels == pytest.approx((85.5, 114.0))
+        start, heading = time.monotonic(), robot.pose[2]
+        time.sleep(1.0)
+        rate = (robot.pose[2] - heading) / (time.monotonic() - start)
+        assert rate == pytest.approx(28.5 / 235, rel=0.05)
+
+
+def test_without_options_the_robot_is_exact_and_has_no_wall(robot: VirtualRoomba) -> None:
+    """By default: no quantum (90 stays 90), and any pose is allowed."""
+    robot.set_pose(-5.0, 0.0, 0.0)
+    assert robot.pose == (-5.0, 0.0, 0.0) and not robot.touching_wall
+    with serial.Serial(robot.port, 115200, timeout=0) as port:
+        port.write(START + FULL_OP + bytes([145, 0, 110, 0, 90]))
+        wait_for(lambda: robot.wheels == (90, 110))
+    assert robot.actual_wheels == (90.0, 110.0)
+
+
+def test_a_command_between_ticks_counts_from_its_arrival(robot: VirtualRoomba,
+                                                         port: serial.Serial) -> None:
+    """Speeds switched every few ms still integrate to their time average."""
+    port.write(START + FULL_OP)
+    wait_for(lambda: robot.mode == FULL)
+    start_x, start = robot.pose[0], time.monotonic()
+    for _ in range(100):
+        port.write(bytes([145, 0, 200, 0, 200]))
+        time.sleep(0.004)
+        port.write(bytes([145, 0, 0, 0, 0]))
+        time.sleep(0.004)
+    wait_for(lambda: robot.wheels == (0, 0))
+    elapsed = time.monotonic() - start
+    assert (robot.pose[0] - start_x) == pytest.approx(0.1 * elapsed, rel=0.25)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import pathlib
 import time
 from typing import Callable, Iterator
@@ -61,6 +62,9 @@ def motion_commands(robot: VirtualRoomba) -> list[bytes]:
     ({'mode': 'passive'}, "mode must be 'safe' or 'full'"),
     ({'baud': 12345}, 'baud 12345 is not an OI rate'),
     ({'cmd_timeout_s': 0.0}, 'cmd_timeout_s must be positive'),
+    ({'link_timeout_s': math.nan}, 'link_timeout_s must be positive'),
+    ({'turn_mode': 'smooth'}, "turn_mode must be 'direct' or 'dither'"),
+    ({'wheel_quantum_mm_s': -1.0}, 'wheel_quantum_mm_s must be positive'),
 ])
 def test_config_refuses_bad_values(overrides: dict, match: str) -> None:
     """Mode, baud and timeouts are checked when the configuration is made."""
@@ -89,6 +93,50 @@ def test_commands_reach_the_wheels_with_rep103_signs(robot: VirtualRoomba) -> No
     run_until(driver, lambda: robot.wheels == (200, 200), command=(0.2, 0.0))
     run_until(driver, lambda: robot.wheels == (141, 259), command=(0.2, 0.5))
     run_until(driver, lambda: robot.wheels == (-118, 118), command=(0.0, 1.0))
+
+
+def test_reverse_goes_out_as_negative_drive_direct_bytes(robot: VirtualRoomba) -> None:
+    """-0.1 m/s at +5 deg/s is Drive Direct right -90, left -110 (0xFFA6, 0xFF92)."""
+    driver = connected(robot)
+    x0 = robot.pose[0]
+    run_until(driver, lambda: robot.wheels == (-110, -90), command=(-0.1, math.radians(5)))
+    assert bytes([145, 0xFF, 0xA6, 0xFF, 0x92]) in robot.commands()
+    run_for(driver, 0.3, command=(-0.1, math.radians(5)))
+    assert robot.pose[0] < x0 - 0.02
+    assert robot.pose[2] > 0.0
+
+
+@pytest.mark.parametrize('linear, angular', [(math.nan, 0.0), (0.1, math.inf), (1e308, 0.0),
+                                             (0.0, -1e6)])
+def test_bad_commands_are_refused_and_do_not_keep_motion_alive(robot: VirtualRoomba,
+                                                               linear: float,
+                                                               angular: float) -> None:
+    """A non-finite or out-of-range twist is refused and counted; the watchdog still stops."""
+    driver = connected(robot, cmd_timeout_s=0.3)
+    run_until(driver, lambda: robot.wheels == (100, 100), command=(0.1, 0.0))
+    refusal = driver.command(linear, angular)
+    assert refusal is not None and driver.refused == {refusal.kind: 1}
+    stopped_after = run_until(driver, lambda: robot.wheels == (0, 0), command=(linear, angular))
+    assert stopped_after <= 0.5
+    assert sum(driver.refused.values()) > 2
+    assert all(c[0] != 145 or c == bytes([145, 0, 100, 0, 100]) or c[1:] == bytes(4)
+               for c in robot.commands())
+
+
+def test_dither_makes_the_mean_turn_on_a_quantised_robot(tmp_path: pathlib.Path) -> None:
+    """With a 28.5 mm/s wheel quantum, direct 5 deg/s turns at 7; dithered, at 5 within 0.5."""
+    rates = {}
+    for turn_mode in ('direct', 'dither'):
+        with VirtualRoomba(tmp_path / turn_mode, wheel_quantum_mm_s=28.5) as roomba:
+            driver = connected(roomba, turn_mode=turn_mode)
+            run_for(driver, 0.3, command=(0.1, math.radians(5)))
+            start_time, start_heading = time.monotonic(), roomba.pose[2]
+            run_for(driver, 2.0, command=(0.1, math.radians(5)))
+            rates[turn_mode] = math.degrees(roomba.pose[2] - start_heading) / (
+                time.monotonic() - start_time)
+            driver.shutdown()
+    assert rates['direct'] == pytest.approx(math.degrees(28.5 / 235), abs=0.3)
+    assert rates['dither'] == pytest.approx(5.0, abs=0.5)
 
 
 def test_watchdog_stops_the_wheels(robot: VirtualRoomba) -> None:
@@ -201,6 +249,20 @@ def test_garbage_and_cut_frames_are_survived(robot: VirtualRoomba) -> None:
     assert driver.link is LinkState.UP
     assert driver.frames - before >= 10
     assert driver.discarded_bytes >= 50
+
+
+def test_the_wall_bump_stops_the_wheels_within_one_frame(tmp_path: pathlib.Path) -> None:
+    """Driving into the wall: the first frame with the bump bits ends with the wheels stopped."""
+    with VirtualRoomba(tmp_path / 'rfcomm0', wall_x_m=0.0) as roomba:
+        roomba.set_pose(0.2, 0.0, math.pi)
+        driver = connected(roomba)
+        run_until(driver, lambda: roomba.wheels == (0, 0) and roomba.touching_wall,
+                  command=(0.2, 0.0))
+        latency = roomba.wheels_changed_at - roomba.bump_reported_at
+        assert 0.0 <= latency <= roomba.period_s
+        assert roomba.pose[0] == pytest.approx(0.17, abs=0.001)
+        assert driver.sensors.bump_left and driver.sensors.bump_right
+        run_until(driver, lambda: roomba.wheels == (-100, -100), command=(-0.1, 0.0))
 
 
 def test_bump_stops_forward_motion_but_allows_backing_off(robot: VirtualRoomba) -> None:
