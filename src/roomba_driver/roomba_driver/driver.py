@@ -35,6 +35,10 @@ STREAM_IDS = (7, 9, 10, 11, 12, 21, 22, 23, 25, 26, 34, 35, 43, 44)
 """The packets streamed from the robot: hazards, battery, docking, mode, encoders."""
 
 STOPPED = WheelSpeeds(0, 0)
+FRAME_BYTES = 3 + oi.StreamParser(STREAM_IDS).body_size
+"""Bytes of one stream frame: header, length, the packets with their ids, checksum."""
+USABLE_BAUDS = tuple(b for b in sorted(oi.BAUD_CODES) if FRAME_BYTES * 10 / b < oi.STREAM_PERIOD_S)
+"""The OI rates at which a frame (10 bits a byte, 8N1) fits in the 15 ms stream period."""
 MODE_RETRY_S = 0.2
 MODES = ('safe', 'full')
 TURN_MODES = ('direct', 'dither')
@@ -69,8 +73,9 @@ class DriverConfig:
             raise ValueError(f"mode must be 'safe' or 'full', not {self.mode!r}")
         if self.turn_mode not in TURN_MODES:
             raise ValueError(f"turn_mode must be 'direct' or 'dither', not {self.turn_mode!r}")
-        if self.baud not in oi.BAUD_CODES:
-            raise ValueError(f'baud {self.baud} is not an OI rate {sorted(oi.BAUD_CODES)}')
+        if self.baud not in USABLE_BAUDS:
+            raise ValueError(f'baud {self.baud} is not an OI rate at which the stream fits '
+                             f'{list(USABLE_BAUDS)}')
         for name in ('cmd_timeout_s', 'link_timeout_s', 'reconnect_min_s', 'reconnect_max_s',
                      'wheel_quantum_mm_s'):
             if not getattr(self, name) > 0.0:

@@ -11,10 +11,12 @@ import collections
 import math
 from typing import NamedTuple
 
-WHEELBASE_M = 0.235
+from dock_task.robot import ROBOT
+
+WHEELBASE_M = ROBOT.wheelbase_m
 """Distance between the wheels."""
 
-WHEEL_DIAMETER_M = 0.072
+WHEEL_DIAMETER_M = ROBOT.wheel_diameter_m
 COUNTS_PER_REV = 508.8
 """Encoder counts per wheel revolution."""
 

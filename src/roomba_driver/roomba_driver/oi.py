@@ -15,9 +15,9 @@ from typing import Iterable, Mapping
 
 __all__ = [
     'BAUD_CODES', 'OIError', 'OIMode', 'Opcode', 'PACKET_FORMATS', 'RADIUS_STRAIGHT',
-    'SensorState', 'StreamParser', 'STREAM_HEADER', 'baud', 'decode_packet', 'drive',
-    'drive_direct', 'encode_frame', 'full', 'pause_resume', 'query_list', 'safe', 'seek_dock',
-    'sensors', 'start', 'stop', 'stream',
+    'SensorState', 'StreamParser', 'STREAM_HEADER', 'STREAM_PERIOD_S', 'baud', 'decode_packet',
+    'drive', 'drive_direct', 'encode_frame', 'full', 'pause_resume', 'query_list', 'safe',
+    'seek_dock', 'sensors', 'start', 'stop', 'stream',
 ]
 
 
@@ -58,6 +58,8 @@ BAUD_CODES = {300: 0, 600: 1, 1200: 2, 2400: 3, 4800: 4, 9600: 5, 14400: 6, 1920
 RADIUS_STRAIGHT = 32768
 """Drive radius meaning 'straight' (sent as 0x8000)."""
 
+STREAM_PERIOD_S = 0.015
+"""The robot sends a stream frame every 15 ms."""
 MAX_VELOCITY_MM_S = 500
 MAX_RADIUS_MM = 2000
 STREAM_HEADER = 19

@@ -61,6 +61,7 @@ def motion_commands(robot: VirtualRoomba) -> list[bytes]:
 @pytest.mark.parametrize('overrides, match', [
     ({'mode': 'passive'}, "mode must be 'safe' or 'full'"),
     ({'baud': 12345}, 'baud 12345 is not an OI rate'),
+    ({'baud': 19200}, r'the stream fits \[28800, 38400, 57600, 115200\]'),
     ({'cmd_timeout_s': 0.0}, 'cmd_timeout_s must be positive'),
     ({'link_timeout_s': math.nan}, 'link_timeout_s must be positive'),
     ({'turn_mode': 'smooth'}, "turn_mode must be 'direct' or 'dither'"),
