@@ -1,6 +1,9 @@
 """The serial driver's logic, without ROS: link state, reconnection, safety, wheel commands.
 
-`RoombaDriver.step()` is called periodically (every 15 ms in the node). It opens the port when
+`RoombaDriver.step()` is called periodically (every 5 ms in the node: three times per 15 ms
+stream frame, so the wheels stop within a few ms of a frame reporting a hazard; the OI's
+"do not poll faster than 15 ms" is about asking for sensor data, not reading the stream it
+sends). It opens the port when
 there is none, reads the sensor stream, decides the link state and sends the wheel command the
 safety rules allow. The rules:
 
@@ -138,6 +141,7 @@ class RoombaDriver:
         self._mode_command = oi.safe() if config.mode == 'safe' else oi.full()
         self._dither = (WheelDither(config.wheel_quantum_mm_s)
                         if config.turn_mode == 'dither' else None)
+        self._dithered: WheelSpeeds | None = None
         self.refused: dict[str, int] = {}
         """Refused commands so far, by kind."""
 
@@ -195,7 +199,7 @@ class RoombaDriver:
         elif now - max(self._last_frame, self._opened_at) > self.config.link_timeout_s:
             self._lose(now, f'no valid data for {self.config.link_timeout_s} s')
             return states
-        self._drive(now)
+        self._drive(now, bool(states))
         return states
 
     def shutdown(self) -> None:
@@ -232,7 +236,7 @@ class RoombaDriver:
         self._sent = STOPPED
         return True
 
-    def _drive(self, now: float) -> None:
+    def _drive(self, now: float, new_frame: bool) -> None:
         wanted = self._allowed_wheels(now)
         passive = self.sensors is not None and self.sensors.oi_mode == oi.OIMode.PASSIVE
         docked_in_safe = (self.config.mode == 'safe' and self.sensors is not None
@@ -244,10 +248,14 @@ class RoombaDriver:
             if not self._send(self._mode_command):
                 return
         if self._dither is not None:
+            # One dither step per stream frame: the robot's own 15 ms cycle.
             if wanted == STOPPED:
                 self._dither.reset()
+                self._dithered = None
             else:
-                wanted = self._dither.next(wanted)
+                if new_frame or self._dithered is None:
+                    self._dithered = self._dither.next(wanted)
+                wanted = self._dithered
         if wanted != self._sent and self._send(oi.drive_direct(wanted.right_mm_s,
                                                                 wanted.left_mm_s)):
             self._sent = wanted

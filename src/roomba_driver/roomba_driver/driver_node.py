@@ -25,7 +25,8 @@ from roomba_driver.kinematics import (covariance_6x6, odom_transform, OdometrySt
                                       PLANAR_VARIANCE, quaternion_from_yaw)
 from roomba_driver.kinematics import Odometry as WheelOdometry
 
-POLL_PERIOD_S = 0.015
+POLL_PERIOD_S = 0.005
+"""Three reads per 15 ms stream frame: a hazard's stop goes out within ~5 ms of its frame."""
 STATUS_PERIOD_S = 1.0
 BATTERY_LOW = 0.10
 """Charge fraction under which the battery status is a warning."""

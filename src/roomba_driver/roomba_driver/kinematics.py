@@ -99,9 +99,9 @@ def check_command(linear_m_s: float, angular_rad_s: float) -> Refusal | None:
     if not (math.isfinite(linear_m_s) and math.isfinite(angular_rad_s)):
         return Refusal('not_finite', f'command ({linear_m_s}, {angular_rad_s}) is not finite')
     if abs(linear_m_s) > MAX_SPEED_M_S:
-        return Refusal('speed', f'speed {linear_m_s:.3f} m/s exceeds {MAX_SPEED_M_S} m/s')
+        return Refusal('speed', f'speed {linear_m_s:.4g} m/s exceeds {MAX_SPEED_M_S} m/s')
     if abs(angular_rad_s) > MAX_TURN_RATE_RAD_S:
-        return Refusal('turn_rate', f'turn rate {angular_rad_s:.3f} rad/s exceeds '
+        return Refusal('turn_rate', f'turn rate {angular_rad_s:.4g} rad/s exceeds '
                                     f'{MAX_TURN_RATE_RAD_S:.3f} rad/s')
     return None
 

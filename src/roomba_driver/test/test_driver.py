@@ -25,8 +25,8 @@ def make_driver(robot: VirtualRoomba, **overrides) -> RoombaDriver:
 
 
 def run_until(driver: RoombaDriver, condition: Callable[[], bool], timeout_s: float = 2.0,
-              command: tuple[float, float] | None = None) -> float:
-    """Step the driver every 15 ms (commanding if asked) until condition(); return the time."""
+              command: tuple[float, float] | None = None, period_s: float = 0.015) -> float:
+    """Step the driver every period_s (commanding if asked) until condition(); return the time."""
     start = time.monotonic()
     while not condition():
         elapsed = time.monotonic() - start
@@ -34,18 +34,18 @@ def run_until(driver: RoombaDriver, condition: Callable[[], bool], timeout_s: fl
         if command is not None:
             driver.command(*command)
         driver.step()
-        time.sleep(0.015)
+        time.sleep(period_s)
     return time.monotonic() - start
 
 
 def run_for(driver: RoombaDriver, duration_s: float,
-            command: tuple[float, float] | None = None) -> None:
+            command: tuple[float, float] | None = None, period_s: float = 0.015) -> None:
     deadline = time.monotonic() + duration_s
     while time.monotonic() < deadline:
         if command is not None:
             driver.command(*command)
         driver.step()
-        time.sleep(0.015)
+        time.sleep(period_s)
 
 
 def connected(robot: VirtualRoomba, **overrides) -> RoombaDriver:
@@ -130,9 +130,9 @@ def test_dither_makes_the_mean_turn_on_a_quantised_robot(tmp_path: pathlib.Path)
     for turn_mode in ('direct', 'dither'):
         with VirtualRoomba(tmp_path / turn_mode, wheel_quantum_mm_s=28.5) as roomba:
             driver = connected(roomba, turn_mode=turn_mode)
-            run_for(driver, 0.3, command=(0.1, math.radians(5)))
+            run_for(driver, 0.3, command=(0.1, math.radians(5)), period_s=0.005)
             start_time, start_heading = time.monotonic(), roomba.pose[2]
-            run_for(driver, 2.0, command=(0.1, math.radians(5)))
+            run_for(driver, 2.0, command=(0.1, math.radians(5)), period_s=0.005)
             rates[turn_mode] = math.degrees(roomba.pose[2] - start_heading) / (
                 time.monotonic() - start_time)
             driver.shutdown()
@@ -258,7 +258,7 @@ def test_the_wall_bump_stops_the_wheels_within_one_frame(tmp_path: pathlib.Path)
         roomba.set_pose(0.2, 0.0, math.pi)
         driver = connected(roomba)
         run_until(driver, lambda: roomba.wheels == (0, 0) and roomba.touching_wall,
-                  command=(0.2, 0.0))
+                  command=(0.2, 0.0), period_s=0.005)
         latency = roomba.wheels_changed_at - roomba.bump_reported_at
         assert 0.0 <= latency <= roomba.period_s
         assert roomba.pose[0] == pytest.approx(0.17, abs=0.001)
