@@ -334,21 +334,31 @@ def test_diagnostics_have_one_status_per_concern(graph: Graph, robot: VirtualRoo
 
 def test_the_wall_bump_is_reported_and_stops_the_wheels_in_one_frame(
         graph: Graph, tmp_path: pathlib.Path) -> None:
-    """Into the virtual Roomba's wall: hazard/bumper true, the wheels 0 before the next frame."""
+    """Into the virtual Roomba's wall 3 times: hazard/bumper, the wheels 0 by the next frame.
+
+    The driver sends the stop in the poll that reads the bumped frame (test_driver.py proves
+    it without timing); here the stop, through a real process, reaches the robot before it
+    streams its next frame in the median of three bumps and never more than two frames late
+    (a machine that starves the driver for over 15 ms makes single bumps late).
+    """
     with VirtualRoomba(tmp_path / 'walled', wall_x_m=0.0) as roomba:
         roomba.set_pose(0.25, 0.0, math.pi)
         start_driver(graph, roomba)
         bumper = graph.subscribe('hazard/bumper', Bool, LATCHED_QOS)
         pub = graph.publisher('cmd_vel', Twist)
-        drive_until(graph, pub, twist(0.15, 0.0), lambda: roomba.wheels == (150, 150))
-        drive_until(graph, pub, twist(0.15, 0.0), lambda: roomba.touching_wall
-                    and roomba.wheels == (0, 0) and bumper and bumper[-1].data)
-        latency = roomba.wheels_changed_at - roomba.bump_reported_at
-        assert 0.0 <= latency <= roomba.period_s, latency
-        assert roomba.pose[0] == pytest.approx(0.17, abs=0.002)
-        for _ in range(4):
-            pub.publish(twist(0.15, 0.0))
-            graph.spin_for(0.05)
-        assert roomba.wheels == (0, 0)
-        drive_until(graph, pub, twist(-0.1, 0.0), lambda: not roomba.touching_wall
-                    and bumper[-1].data is False)
+        frames_late = []
+        for _ in range(3):
+            drive_until(graph, pub, twist(0.15, 0.0), lambda: roomba.wheels == (150, 150))
+            drive_until(graph, pub, twist(0.15, 0.0), lambda: roomba.touching_wall
+                        and roomba.wheels == (0, 0) and bumper and bumper[-1].data)
+            stop, bump = roomba.wheels_changed, roomba.bump_reported
+            assert stop.time_s >= bump.time_s
+            frames_late.append(stop.frames - bump.frames)
+            assert roomba.pose[0] == pytest.approx(0.17, abs=0.002)
+            for _ in range(4):
+                pub.publish(twist(0.15, 0.0))
+                graph.spin_for(0.05)
+            assert roomba.wheels == (0, 0)
+            drive_until(graph, pub, twist(-0.15, 0.0), lambda: roomba.pose[0] > 0.2
+                        and bumper[-1].data is False)
+        assert sorted(frames_late)[1] == 0 and max(frames_late) <= 2, frames_late

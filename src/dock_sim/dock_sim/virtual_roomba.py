@@ -34,7 +34,7 @@ import termios
 import threading
 import time
 import tty
-from typing import Callable
+from typing import Callable, NamedTuple
 
 from dock_task.robot import ROBOT
 
@@ -63,6 +63,15 @@ CONTACT_M = 0.001
 """How close the body must be to the wall to touch it (press the bumper)."""
 BUMP_CENTRE_RAD = math.radians(10.0)
 """A touch this close to straight ahead presses both halves of the bumper."""
+
+
+class Mark(NamedTuple):
+    """A moment on the robot: its clock, and how many stream frames it had sent by then."""
+
+    time_s: float
+    """time.monotonic() of the moment."""
+    frames: int
+    """Stream frames sent up to and including that moment."""
 
 
 @dataclasses.dataclass
@@ -102,8 +111,10 @@ class VirtualRoomba:
         self.body_radius_m = body_radius_m
         self.wheel_quantum_mm_s = wheel_quantum_mm_s
         self.world = World()
-        self._wheels_changed_at = self._integrated_at = time.monotonic()
-        self._bump_reported_at: float | None = None
+        self._integrated_at = time.monotonic()
+        self._frames = 0
+        self._wheels_changed = Mark(self._integrated_at, 0)
+        self._bump_reported: Mark | None = None
         self._lock = threading.Lock()
         self._baud = baud
         self._mode = OFF
@@ -200,10 +211,10 @@ class VirtualRoomba:
             return self._made(self._wheels)
 
     @property
-    def wheels_changed_at(self) -> float:
-        """When (time.monotonic()) the commanded wheel speeds last changed."""
+    def wheels_changed(self) -> Mark:
+        """When the commanded wheel speeds last changed."""
         with self._lock:
-            return self._wheels_changed_at
+            return self._wheels_changed
 
     @property
     def touching_wall(self) -> bool:
@@ -212,13 +223,13 @@ class VirtualRoomba:
             return self._touching()
 
     @property
-    def bump_reported_at(self) -> float | None:
-        """When (time.monotonic()) the first frame carrying the present bump was streamed.
+    def bump_reported(self) -> Mark | None:
+        """When the first stream frame carrying the present bump was sent; None: no bump.
 
-        None while no bumper is pressed.
+        A stop with `wheels_changed.frames == bump_reported.frames` came before the next frame.
         """
         with self._lock:
-            return self._bump_reported_at
+            return self._bump_reported
 
     @property
     def pose(self) -> tuple[float, float, float]:
@@ -383,10 +394,11 @@ class VirtualRoomba:
                 out += frame
             if self._silent or self._line_speed() != self._baud:
                 return
+            self._frames += bool(streaming)
             if not self._bump_bits():
-                self._bump_reported_at = None
-            elif streaming and 7 in self._stream_ids and self._bump_reported_at is None:
-                self._bump_reported_at = time.monotonic()
+                self._bump_reported = None
+            elif streaming and 7 in self._stream_ids and self._bump_reported is None:
+                self._bump_reported = Mark(now, self._frames)
         if out and self._master is not None:
             try:
                 os.write(self._master, out)
@@ -408,7 +420,7 @@ class VirtualRoomba:
             # when it arrived, so speeds that change every tick average correctly.
             self._advance(now)
             self._wheels = wheels
-            self._wheels_changed_at = now
+            self._wheels_changed = Mark(now, self._frames)
 
     def _advance(self, now: float) -> None:
         self._integrate(now - self._integrated_at)

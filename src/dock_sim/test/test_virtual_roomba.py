@@ -278,7 +278,7 @@ def test_the_wall_stops_the_body_and_presses_the_bumper(tmp_path: pathlib.Path) 
         time.sleep(0.2)
         x, y, theta = robot.pose
         assert x == pytest.approx(0.17, abs=1e-9) and y == pytest.approx(0.5, abs=1e-6)
-        assert robot.wheels == (200, 200) and robot.bump_reported_at is None
+        assert robot.wheels == (200, 200) and robot.bump_reported is None
         port.reset_input_buffer()
         port.write(bytes([142, 7]))
         assert read_for(port, 0.1) == bytes([0b0011])
@@ -302,21 +302,26 @@ def test_the_side_of_the_bumper_follows_the_contact(tmp_path: pathlib.Path, head
         assert read_for(port, 0.1) == bytes([bits])
 
 
-def test_bump_reported_at_is_the_first_streamed_frame(tmp_path: pathlib.Path) -> None:
-    """The time of the first frame with a bump is kept while it lasts, cleared after."""
+def test_bump_reported_marks_the_first_streamed_frame(tmp_path: pathlib.Path) -> None:
+    """The first frame with a bump is marked (time, frame count) while it lasts, cleared after."""
     with VirtualRoomba(tmp_path / 'rfcomm0') as robot, \
             serial.Serial(robot.port, 115200, timeout=0) as port:
-        port.write(START + bytes([148, 1, 7]))
-        read_for(port, 0.05)
+        port.write(START + FULL_OP + bytes([148, 1, 7]))
+        streamed = frames(read_for(port, 0.1))
         before = time.monotonic()
         robot.world.bump_right = True
-        wait_for(lambda: robot.bump_reported_at is not None)
-        first = robot.bump_reported_at
-        assert before <= first <= before + 0.05
+        wait_for(lambda: robot.bump_reported is not None)
+        first = robot.bump_reported
+        assert before <= first.time_s <= before + 0.05
+        assert first.frames >= len(streamed) + 1
         assert frames(read_for(port, 0.05))[-1][3] == 1
-        assert robot.bump_reported_at == first
+        assert robot.bump_reported == first
+        port.write(bytes([145, 0, 50, 0, 50]))
+        wait_for(lambda: robot.wheels == (50, 50))
+        assert robot.wheels_changed.frames > first.frames
+        assert robot.wheels_changed.time_s > first.time_s
         robot.world.bump_right = False
-        wait_for(lambda: robot.bump_reported_at is None)
+        wait_for(lambda: robot.bump_reported is None)
 
 
 def test_the_wheel_quantum_rounds_each_wheel(tmp_path: pathlib.Path) -> None:

@@ -252,16 +252,26 @@ def test_garbage_and_cut_frames_are_survived(robot: VirtualRoomba) -> None:
     assert driver.discarded_bytes >= 50
 
 
-def test_the_wall_bump_stops_the_wheels_within_one_frame(tmp_path: pathlib.Path) -> None:
-    """Driving into the wall: the first frame with the bump bits ends with the wheels stopped."""
+def test_the_wall_bump_stops_the_wheels_in_the_poll_that_reads_it(
+        tmp_path: pathlib.Path) -> None:
+    """Driving into the wall: the step that returns the first bumped frame sends the stop."""
     with VirtualRoomba(tmp_path / 'rfcomm0', wall_x_m=0.0) as roomba:
         roomba.set_pose(0.2, 0.0, math.pi)
         driver = connected(roomba)
-        run_until(driver, lambda: roomba.wheels == (0, 0) and roomba.touching_wall,
-                  command=(0.2, 0.0), period_s=0.005)
-        latency = roomba.wheels_changed_at - roomba.bump_reported_at
-        assert 0.0 <= latency <= roomba.period_s
-        assert roomba.pose[0] == pytest.approx(0.17, abs=0.001)
+        deadline = time.monotonic() + 3.0
+        while True:
+            assert time.monotonic() < deadline, 'no bump reported'
+            driver.command(0.2, 0.0)
+            if any(state.bumped for state in driver.step()):
+                break
+            assert roomba.wheels in ((0, 0), (200, 200))
+            time.sleep(0.005)
+        # No further step: the stop written by that one reaches the robot.
+        wait_for_robot = time.monotonic() + 1.0
+        while roomba.wheels != (0, 0):
+            assert time.monotonic() < wait_for_robot, 'the stop was not sent with the bump'
+            time.sleep(0.001)
+        assert roomba.touching_wall and roomba.pose[0] == pytest.approx(0.17, abs=0.001)
         assert driver.sensors.bump_left and driver.sensors.bump_right
         run_until(driver, lambda: roomba.wheels == (-100, -100), command=(-0.1, 0.0))
 
