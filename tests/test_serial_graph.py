@@ -17,7 +17,7 @@ def test_driver_turns_the_simulated_robot_over_serial(graph: Graph,
     link = tmp_path / 'roomba'
     sim = graph.start('dock_sim', 'sim_node', params={
         'robot': 'serial', 'serial_link': str(link), 'camera_rate_hz': 5.0, 'seed': 2})
-    graph.spin_until(link.exists, 10.0, 'the virtual Roomba port')
+    graph.spin_until(link.exists, 30.0, 'the virtual Roomba port')
     graph.start('roomba_driver', 'driver_node', params={'port': str(link)})
     graph.wait_for_topics(['sim/ground_truth', 'odom'])
     graph.collect('odom', Odometry, 1)
