@@ -1,7 +1,7 @@
 """The serial driver's logic, without ROS: link state, reconnection, safety, wheel commands.
 
 `RoombaDriver.step()` is called periodically (every 5 ms in the node: three times per 15 ms
-stream frame, so the wheels stop within a few ms of a frame reporting a hazard; the OI's
+stream frame, so a stop for a hazard goes out a few ms after the frame reporting it; the OI's
 "do not poll faster than 15 ms" is about asking for sensor data, not reading the stream it
 sends). It opens the port when
 there is none, reads the sensor stream, decides the link state and sends the wheel command the
@@ -16,7 +16,7 @@ safety rules allow. The rules:
   bumper is pressed (backing off and turning stay allowed);
 - on shutdown the wheels are stopped, the stream paused and the robot put in Passive.
 
-With `turn_mode='dither'` the wheel speeds sent alternate, tick by tick, between the steps a
+With `turn_mode='dither'` the wheel speeds sent alternate, frame by frame, between the steps a
 wheel controller working in `wheel_quantum_mm_s` steps can make, so that their mean is the
 commanded speed (see `kinematics.WheelDither`).
 """
