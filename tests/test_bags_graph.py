@@ -1,15 +1,26 @@
-"""bag_record and bag_replay as real processes: bytes in, the same bytes out."""
+"""bag_record and bag_replay as real processes: bytes in, the same bytes out.
+
+Also: a SIGKILLed recorder leaves a bag readable up to about the kill; latched topics and
+dock/trial events published before the recorder joined are recorded and replayed latched;
+bad parameters are refused in one line with exit code 2.
+"""
 
 from __future__ import annotations
 
 import pathlib
+import signal
+import time
 
+from rclpy.qos import DurabilityPolicy
 from rclpy.serialization import serialize_message
+from rosbags.interfaces import QosDurability
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
+from std_msgs.msg import Bool
 
-from dock_interfaces.msg import DockObservation
-from dock_sim.bags import BagWriter, read_bag, typestore
+from dock_interfaces.msg import DockObservation, TrialEvent
+from dock_ros.qos import LATCHED_QOS, TRIAL_QOS
+from dock_sim.bags import BagWriter, open_bag, read_bag, typestore
 from graph_harness import Graph
 
 SIM_PARAMS = {'real_time_factor': 2.0, 'camera_rate_hz': 10.0, 'seed': 1}
@@ -108,3 +119,108 @@ def test_images_survive_record_and_replay_byte_identical(graph: Graph,
     graph.start('dock_sim', 'bag_replay', params={'bag': str(bag), 'rate': 0.0})
     graph.spin_until(lambda: len(replayed) >= len(recorded), 20.0, 'replayed images')
     assert replayed == recorded
+
+
+def test_a_killed_recorder_keeps_all_but_the_last_second(graph: Graph,
+                                                         tmp_path: pathlib.Path) -> None:
+    """SIGKILL after a few seconds: the bag holds the images up to about a second before."""
+    graph.start('dock_sim', 'sim_node', params=SIM_PARAMS)
+    graph.wait_for_topics(['camera/image_raw'])
+    bag = tmp_path / 'killed'
+    recorder = graph.start('dock_sim', 'bag_record', params={
+        'topics': "['camera/image_raw', 'sim/ground_truth']", 'output': str(bag),
+        'compression': 'zstd'})
+    graph.spin_until(lambda: 'recording /camera/image_raw' in recorder.log(), 10.0,
+                     'the recorder subscribing')
+    graph.spin_for(4.0)
+    killed_ns = time.time_ns()
+    recorder.signal(signal.SIGKILL)
+    assert recorder.wait(5.0) == -signal.SIGKILL
+    opened = open_bag(bag)
+    assert opened.damage and 'without its summary and footer' in opened.damage, opened.damage
+    images = [m.time_ns for m in opened.messages(['/camera/image_raw'])]
+    assert len(images) >= 10
+    assert killed_ns - images[-1] < 1.5e9, (killed_ns - images[-1]) * 1e-9
+    assert opened.topics['/camera/image_raw'].qos  # metadata.yaml was written before the kill
+    replay = graph.start('dock_sim', 'bag_replay', params={
+        'bag': str(bag), 'rate': 0.0, 'wait_for_subscribers_s': 0.0})
+    assert replay.wait(20.0) == 0, replay.log()
+    assert 'without its summary and footer' in replay.log()
+    assert f'published {len(images) + sum(1 for _ in opened.messages(["/sim/ground_truth"]))} ' \
+        'messages' in replay.log()
+
+
+def test_latched_topics_and_trials_from_before_the_recording_are_kept(
+        graph: Graph, tmp_path: pathlib.Path) -> None:
+    """What was latched before the recorder came is in the bag, and is replayed latched.
+
+    A latched value and a trial's STARTED, published before the recorder started, are recorded
+    with their QoS; bag_replay publishes the value transient-local again.
+    """
+    trial = graph.node.create_publisher(TrialEvent, 'dock/trial', TRIAL_QOS)
+    docked = graph.node.create_publisher(Bool, 'docked', LATCHED_QOS)
+    trial.publish(TrialEvent(trial=1, outcome=TrialEvent.OUTCOME_STARTED, learning=True))
+    docked.publish(Bool(data=True))
+    graph.spin_for(0.5)
+    bag = tmp_path / 'latched'
+    recorder = graph.start('dock_sim', 'bag_record', params={
+        'topics': "['dock/trial', 'docked']", 'output': str(bag)})
+    graph.spin_until(lambda: trial.get_subscription_count() and docked.get_subscription_count(),
+                     15.0, 'the recorder subscribing')
+    graph.spin_for(3.0)
+    trial.publish(TrialEvent(trial=1, outcome=TrialEvent.OUTCOME_DOCKED, learning=True))
+    graph.spin_for(1.0)
+    assert recorder.stop() == 0, recorder.log()
+    assert 'recording /docked (std_msgs/msg/Bool, reliable, transient_local)' in recorder.log()
+    opened = open_bag(bag)
+    assert opened.damage is None
+    store = typestore()
+    events = [store.deserialize_cdr(m.data, m.msgtype).outcome
+              for m in opened.messages(['/dock/trial'])]
+    assert events == [TrialEvent.OUTCOME_STARTED, TrialEvent.OUTCOME_DOCKED]
+    assert len(list(opened.messages(['/docked']))) == 1
+    for topic in ('/docked', '/dock/trial'):
+        assert [q.durability for q in opened.topics[topic].qos] == [
+            QosDurability.TRANSIENT_LOCAL]
+
+    graph.node.destroy_publisher(trial)
+    graph.node.destroy_publisher(docked)
+    replayed_events = graph.subscribe('dock/trial', TrialEvent, TRIAL_QOS)
+    replay = graph.start('dock_sim', 'bag_replay', params={
+        'bag': str(bag), 'wait_for_subscribers_s': 2.0})
+    graph.spin_until(lambda: 'publishing anyway' in replay.log(), 15.0, 'the wait to end')
+    assert "waiting up to 2 s for a subscriber on each of ['/docked']" in replay.log()
+    graph.spin_for(0.5)  # the latched value is published now, before anyone listens
+    (info,) = graph.node.get_publishers_info_by_topic('/docked')
+    assert info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    late = graph.subscribe('docked', Bool, LATCHED_QOS)
+    graph.spin_until(lambda: late, 5.0, 'the latched value')
+    assert late[0].data is True
+    assert replay.wait(15.0) == 0, replay.log()
+    graph.spin_for(0.5)
+    assert [e.outcome for e in replayed_events] == [TrialEvent.OUTCOME_STARTED,
+                                                   TrialEvent.OUTCOME_DOCKED]
+
+
+def test_bad_parameters_are_refused_in_one_line(graph: Graph, tmp_path: pathlib.Path) -> None:
+    """Each bad parameter ends the node with exit code 2 and a line naming it."""
+    observation_bag(tmp_path / 'bag', count=2)
+    cases = [
+        ('bag_replay', {'bag': str(tmp_path / 'bag'), 'rate': -1.0}, 'parameter rate'),
+        ('bag_replay', {}, 'parameter bag is required'),
+        ('bag_replay', {'bag': str(tmp_path / 'bag'), 'topics': "['/nothing']"},
+         'has none of the topics'),
+        ('bag_record', {}, 'parameter output is required'),
+        ('bag_record', {'output': str(tmp_path / 'bag')}, 'exists'),
+        ('bag_record', {'output': str(tmp_path / 'new'), 'storage': 'hdf5'},
+         'parameter storage'),
+        ('bag_record', {'output': str(tmp_path / 'new'), 'flush_period_s': 0.0},
+         'parameter flush_period_s'),
+    ]
+    processes = [(graph.start('dock_sim', name, params=params), why)
+                 for name, params, why in cases]
+    for process, why in processes:
+        assert process.wait(20.0) == 2, process.log()
+        log = process.log()
+        assert 'cannot start: ' in log and why in log, log
+        assert 'Traceback' not in log, log
