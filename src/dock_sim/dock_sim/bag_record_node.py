@@ -28,7 +28,7 @@ from dock_sim.bags import BagError, BagWriter, COMPRESSIONS, STORAGES
 from dock_sim.ros_conversions import message_class
 
 DEFAULT_TOPICS = ['camera/image_raw', 'camera/camera_info', 'sim/ground_truth',
-                  'dock/observation', 'dock/trial', 'cmd_vel']
+                  'dock/observation', 'dock/trial', 'dock/transition', 'cmd_vel']
 
 PARAMS = {
     'output': Param('', 'Path of the new bag folder (required; it must not exist). Put it '
