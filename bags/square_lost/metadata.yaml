@@ -1,60 +1,135 @@
 rosbag2_bagfile_information:
-  compression_format: zstd
-  compression_mode: message
+  compression_format: ''
+  compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 11550000000
+    nanoseconds: 6850000000
   files:
   - duration:
-      nanoseconds: 11550000000
-    message_count: 547
+      nanoseconds: 6850000000
+    message_count: 386
     path: square_lost.mcap
     starting_time:
-      nanoseconds_since_epoch: 300000000
-  message_count: 547
+      nanoseconds_since_epoch: 5400000000
+  message_count: 386
   relative_file_paths:
   - square_lost.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 300000000
+    nanoseconds_since_epoch: 5400000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 58
+  - message_count: 44
     topic_metadata:
       name: /camera/image_raw
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
       serialization_format: cdr
       type: sensor_msgs/msg/Image
       type_description_hash: 
         RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
-  - message_count: 58
+  - message_count: 43
     topic_metadata:
       name: /camera/camera_info
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
       serialization_format: cdr
       type: sensor_msgs/msg/CameraInfo
       type_description_hash: 
         RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
-  - message_count: 58
+  - message_count: 42
     topic_metadata:
       name: /sim/ground_truth
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
       serialization_format: cdr
       type: dock_interfaces/msg/DockObservation
       type_description_hash: 
         RIHS01_c88d68ca4fe6221d04c2093e85f01c71011a7d0916acfb56acfcd67204bbea41
-  - message_count: 58
+  - message_count: 41
     topic_metadata:
       name: /dock/observation
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
       serialization_format: cdr
       type: dock_interfaces/msg/DockObservation
       type_description_hash: 
         RIHS01_c88d68ca4fe6221d04c2093e85f01c71011a7d0916acfb56acfcd67204bbea41
-  - message_count: 81
+  - message_count: 76
     topic_metadata:
       name: /cmd_vel
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
       serialization_format: cdr
       type: geometry_msgs/msg/Twist
       type_description_hash: 
@@ -62,15 +137,45 @@ rosbag2_bagfile_information:
   - message_count: 2
     topic_metadata:
       name: /dock/trial
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: transient_local
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
       serialization_format: cdr
       type: dock_interfaces/msg/TrialEvent
       type_description_hash: 
-        RIHS01_691a54cf266f59cb4e37bfd877c3fa829736c74622ae315d5d2cf853567fdfcb
-  - message_count: 232
+        RIHS01_29fa01064c1e069515fba782d74ce7946b1e77e25fc5e8c7c69dd4ecfb286b86
+  - message_count: 138
     topic_metadata:
       name: /clock
-      offered_qos_profiles: []
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
       serialization_format: cdr
       type: rosgraph_msgs/msg/Clock
       type_description_hash: 
