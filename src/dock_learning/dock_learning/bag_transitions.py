@@ -317,8 +317,8 @@ def learn_from_bag(path: str | os.PathLike, algorithm: str = 'lspi', seed: int =
         learning = sum(contents.outcomes['learning'].values())
         evaluation = sum(contents.outcomes['evaluation'].values())
         if not learning and evaluation:
-            why = (f'its {evaluation} trials are all evaluation trials (learning=false): '
-                   'there is nothing to learn from')
+            why = (f'it holds only evaluation trials ({evaluation}, learning=false): there is '
+                   'nothing to learn from')
         elif not learning:
             why = f'it holds no trial (no trial ends on {TRIAL} or {TRANSITION})'
         else:

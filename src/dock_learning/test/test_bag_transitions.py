@@ -269,8 +269,8 @@ def test_a_bag_of_evaluation_trials_says_so(tmp_path: pathlib.Path, capsys) -> N
         main(['--bag', str(tmp_path / 'bag'), '--eval-trials', '10'])
     assert exit_.value.code == 2
     assert capsys.readouterr().err == (
-        f'bag_learn: error: {tmp_path / "bag"} holds no learning transition: its 2 trials are '
-        'all evaluation trials (learning=false): there is nothing to learn from\n')
+        f'bag_learn: error: {tmp_path / "bag"} holds no learning transition: it holds only '
+        'evaluation trials (2, learning=false): there is nothing to learn from\n')
 
 
 @pytest.mark.parametrize('make, why', [
