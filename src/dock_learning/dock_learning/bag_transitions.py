@@ -8,16 +8,17 @@ graph is training data. Two sources, the first that the bag holds:
   journaled and learned from, so learning from them equals learning online.
 - Otherwise (a bag of any other driver of the robot: teleoperation, another controller),
   the transitions are reconstructed from `dock/observation`, `cmd_vel` and `dock/trial`, by
-  learner_node's rules (`TrialConfig`). Within a trial, a decision is an observation and the
-  command that answered it, one every control period:
-  * the first decision is the first moving command after the trial started, with the newest
-    observation received before it;
-  * each next decision is the observation received nearest one control period after the last
-    one, unless the command changes within half a period of it: then the decision is the
-    first changed command, with the newest observation received before that command (the
-    command a decision sends follows the observation it answered, so a change pins the
-    decision exactly; between changes the action is the one in force, whichever observation
-    is taken). All times are the bag's receive times; the states are the observations'.
+  learner_node's rules (`TrialConfig`). Messages are taken in the order the recorder received
+  them (receive times on a simulated clock come in its ticks, and a busy perception delivers
+  observations in bursts, so times alone do not order them). Within a trial, a decision is an
+  observation and the command that answered it, one every control period:
+  * a command that changes the action pins its decision exactly: the decision is the newest
+    observation received before it (learner_node sends a decision's command right after the
+    observation it answered); so is the trial's first moving command;
+  * a decision that kept the action sends nothing new, so it is placed by time: the
+    observation whose stamp is nearest a whole number of control periods after the last
+    pinned decision's. Its action is the one in force, so only its state can be off, by
+    about a camera frame.
   * a decision whose observation does not see the square is no step (as in learner_node);
     the trial's end gives the last transition as learner_node's `_end` does: a trial that
     ended on an observation (docked, missed, seen outside the state space) ends in it; one
@@ -57,8 +58,11 @@ __all__ = ['BagContents', 'Transition', 'learn_from_bag', 'main', 'read_transiti
 OBSERVATION, COMMAND, TRIAL, TRANSITION = ('/dock/observation', '/cmd_vel', '/dock/trial',
                                            '/dock/transition')
 OUTCOMES = {int(o) for o in Outcome}
-# How far apart the recorder may receive two messages the learner sent together.
-_ORDER_SLACK_S = 0.05
+# An unpinned decision is an observation within this many periods of where one is due. In a
+# demo bag (10 learning trials) the learner's decision stamps were mostly 0.8-1.2 s apart
+# (control period 1 s); wider windows take an observation just before a trial's end for a
+# decision, narrower ones miss decisions.
+_PLACE_WINDOW = 0.35
 
 
 class BagLearnError(ValueError):
@@ -127,11 +131,12 @@ def read_transitions(path: str | os.PathLike, config: TrialConfig | None = None)
         raise BagLearnError(f'{path} has none of the topics {TRIAL}, {TRANSITION}, '
                             f'{OBSERVATION}, {COMMAND}; it has {sorted(bag.topics)}')
     observations, commands, events, recorded = [], [], [], []
-    for m in bag.messages(wanted):
+    # t: the message's place in the bag (its arrival order; ties in time kept in file order)
+    for t, m in enumerate(bag.messages(wanted)):
         msg = store.deserialize_cdr(m.data, m.msgtype)
-        t = m.time_ns * 1e-9
         if m.topic == OBSERVATION:
-            observations.append((t, msg.visible, msg.alpha, msg.distance))
+            observations.append((t, _seconds(msg.header.stamp), msg.visible, msg.alpha,
+                                 msg.distance))
         elif m.topic == COMMAND:
             twist = msg.twist if hasattr(msg, 'twist') else msg
             commands.append((t, twist.linear.x, twist.angular.z))
@@ -168,26 +173,26 @@ def _outcomes(events: list, recorded: list, warnings: list[str]) -> dict:
     return outcomes
 
 
-def transitions_from_records(observations: Iterable[tuple[float, bool, float, float]],
+def transitions_from_records(observations: Iterable[tuple[float, float, bool, float, float]],
                              commands: Iterable[tuple[float, float, float]],
                              events: Iterable[tuple[float, int, int, bool]],
                              config: TrialConfig | None = None,
                              warnings: list[str] | None = None) -> list[Transition]:
     """Learning transitions rebuilt from observations, commands and trial events.
 
-    Each record starts with its receive time (seconds); observations are (t, visible, alpha,
-    distance), commands (t, speed, turn rate), events (t, trial, outcome, learning).
+    Each record starts with when it was received (any increasing measure: a time, or its
+    place in the bag); observations are (received, stamp in seconds, visible, alpha,
+    distance), commands (received, speed, turn rate), events (received, trial, outcome,
+    learning).
     """
     c = config or TrialConfig()
     warnings = [] if warnings is None else warnings
-    obs = sorted(observations)
-    obs_times = [o[0] for o in obs]
-    cmds = sorted(commands)
-    cmd_times = [m[0] for m in cmds]
+    obs = sorted(observations, key=lambda o: o[0])
+    cmds = sorted(commands, key=lambda m: m[0])
+    stream = _Stream(obs, cmds, c.control_period_s)
     starts: dict[int, tuple[float, bool]] = {}
-    ticks = _Ticks(c.control_period_s)
     out: list[Transition] = []
-    for t, trial, outcome, learning in sorted(events):
+    for t, trial, outcome, learning in sorted(events, key=lambda e: e[0]):
         if outcome == Outcome.STARTED:
             starts[trial] = (t, learning)
             continue
@@ -196,7 +201,7 @@ def transitions_from_records(observations: Iterable[tuple[float, bool, float, fl
             continue
         start, started_learning = starts.pop(trial)
         if learning and started_learning:
-            out += _trial(start, t, end, obs, obs_times, cmds, cmd_times, c, ticks)
+            out += stream.trial(start, t, end, c)
     return out
 
 
@@ -204,108 +209,87 @@ def _action(turn: float) -> int:
     return 0 if turn > 0 else 1
 
 
-class _Ticks:
-    """Where the decision timer ticks: somewhere in (lo, hi] + k periods, for any k.
+class _Stream:
+    """Observations and commands in arrival order, and the decisions of a trial among them."""
 
-    learner_node decides on the first observation after each tick of its timer. A decision
-    pinned down by its command (a trial's first, or a changed action) says a tick came
-    between that observation and the one before it; the intervals of such decisions, shifted
-    by whole periods, narrow the timer's phase down to less than one camera frame.
-    """
+    def __init__(self, obs: list, cmds: list, period: float) -> None:
+        self.obs, self.cmds, self.period = obs, cmds, period
+        self.obs_at = [o[0] for o in obs]
+        self.cmd_at = [m[0] for m in cmds]
 
-    def __init__(self, period: float) -> None:
-        self.period = period
-        self.lo = self.hi = None
+    def answered(self, j: int) -> int:
+        """The observation command j answered: the newest received before it (-1: none)."""
+        return bisect.bisect_left(self.obs_at, self.cmd_at[j]) - 1
 
-    def learn(self, before: float, at: float) -> None:
-        """A tick came in (before, at]; if that disagrees with what was known, start again."""
-        if self.lo is not None:
-            shift = round((at - self.hi) / self.period) * self.period
-            lo, hi = max(self.lo + shift, before), min(self.hi + shift, at)
-            if lo < hi:
-                self.lo, self.hi = lo, hi
-                return
-        self.lo, self.hi = before, at
+    def decisions(self, start: float, end: float, stop: int) -> list[tuple[int, int]]:
+        """(observation index, action) of each decision between start and end, before stop."""
+        lo = bisect.bisect_left(self.cmd_at, start)
+        # The STARTED event and the trial's first command leave the learner together; the
+        # recorder may receive the command first (then no observation came between them).
+        before = bisect.bisect_left(self.obs_at, start)
+        if lo and (not before or self.cmd_at[lo - 1] > self.obs_at[before - 1]):
+            lo -= 1
+        hi = bisect.bisect_left(self.cmd_at, end)
+        moving = [j for j in range(lo, hi) if self.cmds[j][1] > 0]
+        if not moving:
+            return []
+        action = _action(self.cmds[moving[0]][2])
+        decisions = [(self.answered(moving[0]), action)]
+        changes = [j for j in moving[1:] if _action(self.cmds[j][2]) != _action(
+            self.cmds[j - 1][2]) or self.cmds[j - 1][1] <= 0]
+        # Unpinned decisions are counted in whole periods from the last pinned one, so an
+        # observation taken a frame early or late does not shift the ones after it.
+        anchor, since = decisions[0][0], 0
+        k = 0
+        while decisions[-1][0] >= 0:
+            last = decisions[-1][0]
+            target = self.obs[anchor][1] + (since + 1) * self.period
+            while k < len(changes) and self.answered(changes[k]) <= last:
+                k += 1
+            pinned = self.answered(changes[k]) if k < len(changes) else None
+            if pinned is not None and self.obs[pinned][1] < target + self.period / 2:
+                action = _action(self.cmds[changes[k]][2])
+                decisions.append((pinned, action))
+                anchor, since = pinned, 0
+                continue
+            limit = min(stop, pinned if pinned is not None else stop,
+                        bisect.bisect_left(self.obs_at, end))
+            later = [i for i in range(last + 1, limit)
+                     if abs(self.obs[i][1] - target) < _PLACE_WINDOW * self.period]
+            if not later:
+                break
+            decisions.append((min(later, key=lambda i: abs(self.obs[i][1] - target)), action))
+            since += 1
+        return [(i, a) for i, a in decisions if 0 <= i < stop]
 
-    def after(self, t: float) -> tuple[float, float]:
-        """The interval of the first tick after the one a decision at t followed."""
-        # decisions come after their tick's interval's middle (pinned ones after its end)
-        shift = math.floor((t - (self.lo + self.hi) / 2) / self.period) * self.period
-        return self.lo + shift + self.period, self.hi + shift + self.period
-
-
-def _decisions(start: float, end: float, stop: int, obs: list, obs_times: list, cmds: list,
-               cmd_times: list, ticks: _Ticks) -> list[tuple[int, int]]:
-    """(observation index, action) of each decision of a trial, in order (module docstring).
-
-    Decisions are observations before index stop received before the trial's end at `end`.
-    """
-    period = ticks.period
-    # The STARTED event and the first command leave the learner together; the recorder may
-    # receive them in either order.
-    first = bisect.bisect_left(cmd_times, start - _ORDER_SLACK_S)
-    moving = next((j for j in range(first, bisect.bisect_left(cmd_times, end))
-                   if cmds[j][1] > 0), None)
-    if moving is None:
-        return []
-    decisions: list[tuple[int, int]] = []
-
-    def pinned(j: int) -> int:
-        """The decision a command answered: the newest observation received before it."""
-        i = bisect.bisect_left(obs_times, cmds[j][0]) - 1
-        if i >= 0:
-            # some tick lies in any period: (at - period, at] holds one even with no earlier
-            # observation (the bag's first, or after a gap)
-            before = obs_times[i - 1] if i else -math.inf
-            ticks.learn(max(before, obs_times[i] - period), obs_times[i])
-        return i
-
-    i, action = pinned(moving), _action(cmds[moving][2])
-    while 0 <= i < stop and obs_times[i] < end and (not decisions or i > decisions[-1][0]):
-        decisions.append((i, action))
-        last_t = obs_times[i]
-        lo, hi = ticks.after(last_t)
-        if lo >= end:
-            break
-        # a changed command within half a period of the next tick pins the next decision
-        first = bisect.bisect_right(cmd_times, max(last_t, lo - period / 2))
-        last = bisect.bisect_left(cmd_times, min(hi + period / 2, end))
-        changed = next((j for j in range(first, last)
-                        if cmds[j][1] > 0 and _action(cmds[j][2]) != action), None)
-        if changed is not None:
-            i, action = pinned(changed), _action(cmds[changed][2])
-        else:  # the first observation after the tick (its likelier place, if unsure)
-            i = bisect.bisect_right(obs_times, (lo + hi) / 2)
-    return decisions
-
-
-def _trial(start: float, end: float, outcome: Outcome, obs: list, obs_times: list,
-           cmds: list, cmd_times: list, c: TrialConfig, ticks: _Ticks) -> list[Transition]:
-    # A trial that ended on an observation (docked, missed, or seen outside the state space)
-    # ended on the newest one before its end event, before any decision could use it.
-    final = bisect.bisect_left(obs_times, end) - 1
-    seen_end = final >= 0 and obs[final][1] and terminal_outcome(
-        obs[final][2], obs[final][3], c) == outcome
-    stop = final if seen_end else len(obs)
-    decisions = _decisions(start, end, stop, obs, obs_times, cmds, cmd_times, ticks)
-    states = [(np.array(obs[i][2:], dtype=float), a) for i, a in decisions if obs[i][1]]
-    transitions = [Transition(s, a, c.step_reward, s2, False, False)
-                   for (s, a), (s2, _) in zip(states, states[1:])]
-    if not states:
-        return []
-    last_state, last_action = states[-1]
-    if seen_end:
-        reward = c.goal_reward if outcome == Outcome.DOCKED else c.fail_reward
-        transitions.append(Transition(last_state, last_action, reward,
-                                      np.array(obs[final][2:], dtype=float), True, False))
-    elif outcome == Outcome.LEFT_STATE_SPACE:  # the square lost for lost_limit decisions
-        transitions.append(Transition(last_state, last_action, c.fail_reward, last_state,
-                                      True, False))
-    elif outcome == Outcome.TIMED_OUT and transitions:
-        # learner_node's last decision is one more step, cut off: the last one found
-        transitions[-1] = dataclasses.replace(transitions[-1], truncated=True)
-    return [t for t in transitions if np.isfinite(t.obs).all()
-            and np.isfinite(t.next_obs).all() and not math.isnan(t.reward)]
+    def trial(self, start: float, end: float, outcome: Outcome,
+              c: TrialConfig) -> list[Transition]:
+        """The transitions of one trial, ended at `end` with outcome."""
+        obs = self.obs
+        # A trial that ended on an observation (docked, missed, or seen outside the state
+        # space) ended on the newest one before its end event, before any decision used it.
+        final = bisect.bisect_left(self.obs_at, end) - 1
+        seen_end = final >= 0 and obs[final][2] and terminal_outcome(
+            obs[final][3], obs[final][4], c) == outcome
+        decisions = self.decisions(start, end, final if seen_end else final + 1)
+        states = [(np.array(obs[i][3:], dtype=float), a) for i, a in decisions if obs[i][2]]
+        transitions = [Transition(s, a, c.step_reward, s2, False, False)
+                       for (s, a), (s2, _) in zip(states, states[1:])]
+        if not states:
+            return []
+        last_state, last_action = states[-1]
+        if seen_end:
+            reward = c.goal_reward if outcome == Outcome.DOCKED else c.fail_reward
+            transitions.append(Transition(last_state, last_action, reward,
+                                          np.array(obs[final][3:], dtype=float), True, False))
+        elif outcome == Outcome.LEFT_STATE_SPACE:  # the square lost for lost_limit decisions
+            transitions.append(Transition(last_state, last_action, c.fail_reward, last_state,
+                                          True, False))
+        elif outcome == Outcome.TIMED_OUT and transitions:
+            # learner_node's last decision is one more step, cut off: the last one found
+            transitions[-1] = dataclasses.replace(transitions[-1], truncated=True)
+        return [t for t in transitions if np.isfinite(t.obs).all()
+                and np.isfinite(t.next_obs).all() and not math.isnan(t.reward)]
 
 
 def learn_from_bag(path: str | os.PathLike, algorithm: str = 'lspi', seed: int = 0,

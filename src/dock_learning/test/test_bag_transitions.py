@@ -188,9 +188,9 @@ def test_reconstruction_follows_the_learners_decisions(tmp_path: pathlib.Path,
     """With the learner's timing (10 Hz camera and commands, its own decision timer).
 
     Every action, reward and ending is the true one. A decision whose action did not change
-    is placed by the timer's phase, which the changed ones narrow down; an observation
-    inside what is left of its uncertainty can be taken for the decision's (3 and 1 of 562
-    states in these two runs), with the right action all the same.
+    sends no new command, so it is placed by time, whole periods after the last changed one;
+    where the jitter puts another observation nearer that place, it is taken instead, with
+    the right action all the same (526 and 533 of 562 states exact in these two runs).
     """
     truth = record_learner_timing(tmp_path / 'bag', trials=30, seed=seed)
     assert sum(t[4] for t in truth) == 30
@@ -199,7 +199,7 @@ def test_reconstruction_follows_the_learners_decisions(tmp_path: pathlib.Path,
     assert [(f.action, f.reward, f.terminated, f.truncated) for f in found] == [
         (t[1], t[2], t[4], t[5]) for t in truth]
     same = sum(np.allclose(f.obs, t[0], atol=1e-6) for f, t in zip(found, truth))
-    assert same >= 0.99 * len(truth), (same, len(truth))
+    assert same >= 0.9 * len(truth), (same, len(truth))
 
 
 def test_recorded_transitions_are_used_exactly(tmp_path: pathlib.Path) -> None:

@@ -414,7 +414,9 @@ def _salvage(mcap: pathlib.Path, store: Typestore, note: str | None,
     topics.update({topic: TopicInfo(msgtype, tuple(parse_qos(qos)) if qos else ())
                    for topic, msgtype, qos in found.channels.values()})
     known = {key: (topic, msgtype) for key, (topic, msgtype, _) in found.channels.items()}
-    messages = sorted((t, known[c], d) for t, c, d in found.messages if c in known)
+    # in time order; messages with the same time stay in file order (the order they arrived)
+    messages = sorted(((t, known[c], d) for t, c, d in found.messages if c in known),
+                      key=lambda m: m[0])
     said = [note] if note else []
     if found.cut is not None:
         last = f', the last at {messages[-1][0] * 1e-9:.3f} s' if messages else ''
