@@ -10,6 +10,8 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>dock_interfaces</exec_depend>
   <exec_depend>dock_task</exec_depend>
   <exec_depend>dock_ros</exec_depend>

@@ -5,44 +5,119 @@ decision, turn left or right while driving forward, with the configured learner:
 observation after the period begins, so the command follows the freshest image at once (a
 stamped command carries that image's stamp). It sends the current command at `cmd_rate_hz` so
 a driver's watchdog never starves, and stops within `obs_timeout_s` when observations stop
-arriving. Trial starts and ends go out on dock/trial.
+arriving: an observation's age is measured from its arrival (the steady clock; the ROS clock
+with use_sim_time), never from its stamp, and one stamped from the future is refused. On
+Ctrl-C, SIGTERM, an error or a shutdown request it sends a zero cmd_vel and waits for it to be
+delivered before exiting (dock_ros.run).
+
+Trial starts and ends go out on dock/trial, every transition acted on on dock/transition (in a
+learning trial exactly the samples journaled and learned from). With `reset:=drive` the robot
+drives itself to a new start after each trial (dock_learning.reset.DriveReset, fed with the
+observations, `odom` and the `hazard/*` topics); if the reset gives up the robot stops and a
+RESET_FAILED event says why. A person stays in charge with `~/pause`, `~/resume` and
+`~/end_session` (std_srvs/Trigger).
 With a `checkpoint_dir`, every sample, the agent and the trial log are saved as they happen and
 a restart on the same folder resumes (see dock_learning.online).
 """
 
 from __future__ import annotations
 
-import ast
 import dataclasses
-import inspect
 import math
 import time
+from typing import Any
 
 import numpy as np
 import rclpy
-from dock_interfaces.msg import DockObservation, TrialEvent as TrialEventMsg
-from dock_ros.qos import TRIAL_QOS
+from dock_interfaces.msg import DockObservation, Transition as TransitionMsg, \
+    TrialEvent as TrialEventMsg
+from dock_ros.params import declare_params, Param, ParamError
+from dock_ros.qos import LATCHED_QOS, SENSOR_SUB_QOS, TRIAL_QOS
+from dock_ros.run import run_node
+from dock_task.starts import START_PRESETS
 from geometry_msgs.msg import Twist, TwistStamped
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
 from rclpy.time import Time
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
 
 from dock_learning.algorithms import ALGORITHMS, make_agent
-from dock_learning.online import Checkpoint, OnlineTrials, TrialConfig, TrialEvent
+from dock_learning.online import (Checkpoint, CheckpointError, OnlineTrials, Outcome,
+                                  Transition, TrialConfig, TrialEvent)
 
-_NODE_PARAMS = {
-    'algorithm': ('lspi_plus', f'Learner: one of {", ".join(ALGORITHMS)}.'),
-    'seed': (0, "Seed of the learner's exploration."),
-    'checkpoint_dir': ('', 'Folder for the agent, trial log and sample journal; a restart on '
-                           'the same folder resumes. Empty: keep nothing.'),
-    'cmd_rate_hz': (10.0, 'How often the current command is sent (ROS clock).'),
-    'stamped': (False, 'Publish cmd_vel as geometry_msgs/TwistStamped instead of Twist.'),
-    'base_frame_id': ('base_link', 'frame_id of stamped commands and trial events.'),
-    'max_decision_age_s': (0.05, 'Decide only on an observation published at most this long ago '
-                                '(wall clock): after a long policy update, queued ones are '
-                                'skipped.'),
+NODE_PARAMS: dict[str, Param] = {
+    'algorithm': Param('lspi_plus', 'The learner (docs/algorithms.md).',
+                       choices=tuple(ALGORITHMS)),
+    'seed': Param(0, "Seed of the learner's exploration and of the drive reset's starts.",
+                  low=0, high=2**31 - 1),
+    'checkpoint_dir': Param('', 'Folder for the agent, trial log and sample journal; a restart '
+                                'on the same folder resumes. Empty: keep nothing.'),
+    'cmd_rate_hz': Param(10.0, 'How often the current command is sent (ROS clock).',
+                         low=1.0, high=100.0),
+    'stamped': Param(False, 'Publish cmd_vel as geometry_msgs/TwistStamped instead of Twist.'),
+    'base_frame_id': Param('base_link', 'frame_id of stamped commands and of transitions.'),
+    'max_decision_age_s': Param(0.05, 'Decide only on an observation that waited at most this '
+                                      'long in the queue: after a long policy update, queued '
+                                      'ones are skipped.', low=0.0, high=1.0, low_open=True),
+    'reset': Param('wait', 'Between trials: wait (someone, or the simulator, puts the robot '
+                           'at a start; restart_delay_s) or drive (the robot drives itself to '
+                           'a start).', choices=('wait', 'drive')),
+    'start_preset': Param('wide', 'With reset:=drive, the start distribution the robot drives '
+                                  'to (dock_task.starts.START_PRESETS).',
+                          choices=tuple(START_PRESETS)),
 }
+"""learner_node's own parameters."""
+
+_POSITIVE = {'low': 0.0, 'low_open': True}
+_REWARD = {'low': -1e6, 'high': 1e6}
+TRIAL_PARAMS: dict[str, tuple[str, dict[str, Any]]] = {
+    'alpha_limit_deg': ('State space: |alpha| <= this (Table IV).', {**_POSITIVE, 'high': 180.0}),
+    'distance_limit_m': ('State space: distance <= this (Table IV).',
+                         {**_POSITIVE, 'high': 20.0}),
+    'goal_alpha_deg': ('Goal: |alpha| <= this when the robot arrives (Table IV).',
+                       {**_POSITIVE, 'high': 90.0}),
+    'goal_distance_m': ('Goal: the robot arrives when its distance falls to this (Table IV).',
+                        {**_POSITIVE, 'high': 5.0}),
+    'goal_reward': ('Reward on docking (Table IV).', _REWARD),
+    'fail_reward': ('Reward on leaving the state space or arriving off the goal bearing.',
+                    _REWARD),
+    'step_reward': ('Reward of every other decision.', _REWARD),
+    'forward_speed_m_s': ('Constant forward speed while docking (a Roomba drives at most '
+                          '0.5 m/s).', {**_POSITIVE, 'high': 0.5}),
+    'turn_rate_deg_s': ("Rotational velocity of either action (Table IV's Vr).",
+                        {**_POSITIVE, 'high': 90.0}),
+    'control_period_s': ('Time between decisions (ROS clock).', {'low': 0.01, 'high': 10.0}),
+    'search_step_deg': ('Search: turn by this much, then look again (Section V.B).',
+                        {**_POSITIVE, 'high': 90.0}),
+    'search_turn_rate_deg_s': ('Search: turn rate of a step, in place.',
+                               {**_POSITIVE, 'high': 90.0}),
+    'obs_timeout_s': ('Stop, and interrupt the trial, when the newest observation arrived '
+                      'longer ago than this.', {**_POSITIVE, 'high': 2.0}),
+    'future_stamp_tolerance_s': ('Refuse an observation stamped more than this ahead of this '
+                                 "node's clock.", {'low': 0.0, 'high': 5.0}),
+    'restart_delay_s': ('After a trial ends, wait this long (for the robot to be put back) '
+                        'before the next starts.', {'low': 0.0, 'high': 600.0}),
+    'lost_limit': ('Decisions in a row without the square that end a trial as having left '
+                   'the state space.', {'low': 1, 'high': 1000}),
+    'max_steps': ('Decisions before a trial is cut off (truncated).', {'low': 1, 'high': 100000}),
+    'eval_every': ('After this many learning trials, run evaluation trials (0: never).',
+                   {'low': 0, 'high': 100000}),
+    'eval_trials': ('Greedy trials per evaluation.', {'low': 0, 'high': 100000}),
+}
+"""TrialConfig's fields as parameters: description and allowed range (defaults: TrialConfig's)."""
+
+HAZARDS = ('bumper', 'cliff', 'wheel_drop')
+"""The hazard/* topics a drive reset stops for."""
+
+
+def trial_params() -> dict[str, Param]:
+    """A Param for every TrialConfig field, its default the dataclass's."""
+    return {f.name: Param(f.default, *TRIAL_PARAMS[f.name][:1], **TRIAL_PARAMS[f.name][1])
+            for f in dataclasses.fields(TrialConfig)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,40 +131,54 @@ class LearnerParams:
     stamped: bool
     base_frame_id: str
     max_decision_age_s: float
+    reset: str
+    start_preset: str
 
 
 class LearnerNode(Node):
-    """Wire OnlineTrials to dock/observation, cmd_vel and dock/trial."""
+    """Wire OnlineTrials to dock/observation, cmd_vel, dock/trial and dock/transition."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__('learner', **kwargs)
-        for name, (default, description) in _NODE_PARAMS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=description))
-        fields = {f.name: f for f in dataclasses.fields(TrialConfig)}
-        for name, field in fields.items():
-            self.declare_parameter(name, field.default, ParameterDescriptor(
-                description=_field_doc(TrialConfig, name)))
-        p = LearnerParams(**{n: self.get_parameter(n).value for n in _NODE_PARAMS})
-        config = TrialConfig(**{n: type(fields[n].default)(self.get_parameter(n).value)
-                                for n in fields})
-        if p.algorithm not in ALGORITHMS:
-            raise ValueError(f'unknown algorithm {p.algorithm!r}; use one of '
-                             f'{", ".join(ALGORITHMS)}')
-        self.params = p
-        low = np.array([-math.radians(config.alpha_limit_deg), 0.0])
-        high = np.array([math.radians(config.alpha_limit_deg), config.distance_limit_m])
-        agent = make_agent(p.algorithm, low, high, 2, np.random.default_rng(p.seed),
-                           config.reward_model)
+        self._warned: set[str] = set()
+        values = declare_params(self, {**NODE_PARAMS, **trial_params()})
+        p = LearnerParams(**{n: values[n] for n in NODE_PARAMS})
+        try:
+            config = TrialConfig(**{f.name: values[f.name]
+                                    for f in dataclasses.fields(TrialConfig)})
+        except ValueError as exc:
+            raise ParamError(f'task parameters: {exc}') from None
+        self.params, self.config = p, config
+        self._sim_time = bool(self.get_parameter('use_sim_time').value)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        agent = make_agent(p.algorithm, config.observation_low, config.observation_high, 2,
+                           np.random.default_rng(p.seed), config.reward_model)
+        reset = self._drive_reset(config, p) if p.reset == 'drive' else None
         if p.checkpoint_dir:
-            self.trials = OnlineTrials.resume(Checkpoint(p.checkpoint_dir), agent, config)
+            self.trials = OnlineTrials.resume(Checkpoint(p.checkpoint_dir, self._report),
+                                              agent, config, reset, self._report)
         else:
-            self.trials = OnlineTrials(agent, config)
+            self.trials = OnlineTrials(agent, config, reset=reset, report=self._report)
         self._cmd_pub = self.create_publisher(TwistStamped if p.stamped else Twist, 'cmd_vel',
                                               10)
         self._trial_pub = self.create_publisher(TrialEventMsg, 'dock/trial', TRIAL_QOS)
+        self._transition_pub = self.create_publisher(TransitionMsg, 'dock/transition',
+                                                     QoSProfile(depth=100))
         self.create_subscription(DockObservation, 'dock/observation', self._on_observation, 10)
+        self._odom: tuple[float, tuple[float, float, float]] | None = None
+        self._hazards = dict.fromkeys(HAZARDS, False)
+        if reset is not None:
+            self.create_subscription(Odometry, 'odom', self._on_odom, SENSOR_SUB_QOS)
+            for name in HAZARDS:
+                self.create_subscription(Bool, f'hazard/{name}',
+                                         lambda msg, name=name: self._on_hazard(name, msg),
+                                         LATCHED_QOS)
+        self.create_service(Trigger, '~/pause', self._on_pause)
+        self.create_service(Trigger, '~/resume', self._on_resume)
+        self.create_service(Trigger, '~/end_session', self._on_end_session)
         self._decision_due = False
         self._decision_stamp = None
+        self._ended = False
         self.create_timer(config.control_period_s, self._on_decision)
         self.create_timer(1.0 / p.cmd_rate_hz, self._on_command)
         self.get_logger().info(
@@ -97,17 +186,44 @@ class LearnerNode(Node):
             f'({self.trials.agent.steps} samples)' if self.trials.trial else
             f'learning with {p.algorithm} from scratch')
 
+    def _drive_reset(self, config: TrialConfig, p: LearnerParams) -> Any:
+        try:
+            # Imported only when asked for: the drive reset is an option of the robot's side.
+            from dock_learning.reset import DriveReset, ResetConfig
+        except ImportError as exc:
+            raise ParamError(f'parameter reset: got {p.reset!r}, but the drive reset cannot be '
+                             f'loaded ({exc}); allowed here: wait') from None
+        return DriveReset(ResetConfig(), config, START_PRESETS[p.start_preset],
+                          np.random.default_rng([p.seed, 1]))
+
+    def _report(self, kind: str, message: str) -> None:
+        """Log what was refused or repaired, once per kind (observations arrive at 10-30 Hz)."""
+        if kind in self._warned:
+            return
+        self._warned.add(kind)
+        self.get_logger().warning(f'{message} (said once)')
+
     def _now_s(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
+    def _clock_s(self) -> float:
+        """The clock an observation's age is measured on: steady, or the ROS clock on sim time.
+
+        (Sim time can run faster than the wall: the simulated robot drives in it.)
+        """
+        clock = self.get_clock() if self._sim_time else self._steady
+        return clock.now().nanoseconds * 1e-9
+
     def _on_observation(self, msg: DockObservation, info: dict) -> None:
         t = Time.from_msg(msg.header.stamp).nanoseconds * 1e-9
-        events = self.trials.observe(t, msg.visible, msg.alpha, msg.distance)
-        published_ago_s = (time.time_ns() - info['source_timestamp']) * 1e-9
-        if self._decision_due and published_ago_s <= self.params.max_decision_age_s:
+        events = self.trials.observe(t, msg.visible, msg.alpha, msg.distance,
+                                     arrived=self._clock_s(), now=self._now_s())
+        queued_s = (time.time_ns() - info['received_timestamp']) * 1e-9
+        if self._decision_due and self.trials.observation_t == t and (
+                queued_s <= self.params.max_decision_age_s):
             self._decision_due = False
             self._decision_stamp = msg.header.stamp
-            events += self.trials.decide(t)
+            events += self.trials.decide(t, clock=self._clock_s())
             self._publish(events)
             self._on_command()
         else:
@@ -116,14 +232,73 @@ class LearnerNode(Node):
                 self._on_command()
         self.trials.update()
 
+    def _on_odom(self, msg: Odometry) -> None:
+        q = msg.pose.pose.orientation
+        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        self._odom = (self._clock_s(), (msg.pose.pose.position.x, msg.pose.pose.position.y,
+                                        yaw))
+
+    def _on_hazard(self, name: str, msg: Bool) -> None:
+        self._hazards[name] = bool(msg.data)
+
     def _on_decision(self) -> None:
         self._decision_due = True
 
     def _on_command(self) -> None:
-        (speed, turn_rate), events = self.trials.command(self._now_s())
+        if self._ended:
+            return
+        clock = self._clock_s()
+        odom = self._odom[1] if self._odom is not None and (
+            clock - self._odom[0] <= self.config.obs_timeout_s) else None
+        hazard = next((h for h in HAZARDS if self._hazards[h]), None)
+        (speed, turn_rate), events = self.trials.command(self._now_s(), clock=clock, odom=odom,
+                                                         hazard=hazard)
         self._publish(events)
         self._send(speed, turn_rate)
         self.trials.update()
+
+    def _on_pause(self, request: Trigger.Request, response: Trigger.Response) -> Any:
+        if self._ended or self.trials.paused:
+            response.success, response.message = False, 'not running: nothing to pause'
+            return response
+        running = self.trials.trial if self.trials.in_trial else None
+        self._publish(self.trials.pause(self._now_s()))
+        self._stop()
+        self.trials.update()
+        response.success = True
+        response.message = 'paused: robot stopped' + (
+            f', trial {running} interrupted' if running else '') + '; ~/resume goes on'
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_resume(self, request: Trigger.Request, response: Trigger.Response) -> Any:
+        response.success = not self._ended and self.trials.unpause(self._now_s())
+        response.message = 'resumed: the next trial follows' if response.success else \
+            'not paused or stopped: nothing to resume'
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_end_session(self, request: Trigger.Request, response: Trigger.Response) -> Any:
+        if not self._ended:
+            self._publish(self.trials.pause(self._now_s()))
+            self._stop()
+            self._ended = True
+            self.trials.update()
+            if self.trials.checkpoint is not None:
+                self.trials.checkpoint.close()
+            # Exit once the reply has had time to go out; run_node's spin then ends cleanly.
+            self.create_timer(0.5, lambda: rclpy.try_shutdown(context=self.context),
+                              clock=self._steady)
+        response.success = True
+        response.message = (f'session ended after trial {self.trials.trial} '
+                            f'({self.trials.agent.steps} samples), everything saved')
+        self.get_logger().info(response.message)
+        return response
+
+    def _stop(self) -> None:
+        """Send a zero command and wait (up to 1 s) until every subscriber has it."""
+        self._send(0.0, 0.0)
+        self._cmd_pub.wait_for_all_acked(Duration(seconds=1.0))
 
     def _send(self, speed: float, turn_rate: float) -> None:
         twist = Twist()
@@ -136,51 +311,48 @@ class LearnerNode(Node):
         else:
             self._cmd_pub.publish(twist)
 
-    def _publish(self, events: list[TrialEvent]) -> None:
+    def _publish(self, events: list[TrialEvent | Transition]) -> None:
         for event in events:
+            if isinstance(event, Transition):
+                self._publish_transition(event)
+                continue
             msg = TrialEventMsg(trial=event.trial, outcome=int(event.outcome),
                                 steps=event.steps, total_reward=float(event.total_reward),
-                                learning=event.learning)
+                                learning=event.learning, reason=event.reason)
             msg.header.stamp = self.get_clock().now().to_msg()
-            msg.header.frame_id = self.params.base_frame_id
             self._trial_pub.publish(msg)
-            if event.outcome != TrialEventMsg.OUTCOME_STARTED:
-                kind = 'learning' if event.learning else 'evaluation'
+            kind = 'learning' if event.learning else 'evaluation'
+            because = f': {event.reason}' if event.reason else ''
+            if event.outcome == Outcome.RESET_FAILED:
+                self.get_logger().error(
+                    f'the reset after trial {event.trial} gave up{because}; the robot stays '
+                    'stopped (~/resume tries again, ~/end_session ends)')
+            elif event.outcome != Outcome.STARTED:
                 self.get_logger().info(
                     f'trial {event.trial} ({kind}): {event.outcome.name.lower()} after '
-                    f'{event.steps} steps, return {event.total_reward:.1f}')
+                    f'{event.steps} steps, return {event.total_reward:.1f}{because}')
 
-    def shut_down(self) -> None:
-        """Stop the robot (while the context still allows it), checkpoint, close the journal."""
-        if rclpy.ok(context=self.context):
-            self._send(0.0, 0.0)
+    def _publish_transition(self, tr: Transition) -> None:
+        msg = TransitionMsg(trial=tr.trial, step=tr.step, learning=tr.learning,
+                            alpha=tr.obs[0], distance=tr.obs[1], action=tr.action,
+                            reward=tr.reward, next_alpha=tr.next_obs[0],
+                            next_distance=tr.next_obs[1], terminated=tr.terminated,
+                            truncated=tr.truncated)
+        msg.header.stamp = Time(nanoseconds=round(tr.t * 1e9)).to_msg()
+        msg.header.frame_id = self.params.base_frame_id
+        self._transition_pub.publish(msg)
+
+    def on_exit(self) -> None:
+        """Stop the robot (flushed, while the context allows it), checkpoint, close the journal."""
+        if rclpy.ok(context=self.context) and not self._ended:
+            self._stop()
         self.trials.update()
         if self.trials.checkpoint is not None:
             self.trials.checkpoint.close()
 
 
-def _field_doc(cls: type, name: str) -> str:
-    """The one-line docstring written under a dataclass field, for the parameter description."""
-    tree = ast.parse(inspect.getsource(cls))
-    body = tree.body[0].body
-    for node, after in zip(body, body[1:]):
-        if isinstance(node, ast.AnnAssign) and getattr(node.target, 'id', None) == name and (
-                isinstance(after, ast.Expr) and isinstance(after.value, ast.Constant)):
-            return str(after.value.value)
-    return name
-
-
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = LearnerNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.shut_down()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(LearnerNode, args, name='learner', refusals=(CheckpointError,))
 
 
 if __name__ == '__main__':

@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import json
 import math
+import pathlib
+from typing import NamedTuple
 
 import numpy as np
 import pytest
 
 from dock_learning.algorithms import make_agent
-from dock_learning.online import Checkpoint, OnlineTrials, Outcome, TrialConfig
+from dock_learning.online import (Checkpoint, CheckpointError, OnlineTrials, Outcome,
+                                  Transition, TrialConfig, TrialEvent)
 
 LOW = np.array([-math.radians(80), 0.0])
 HIGH = np.array([math.radians(80), 3.0])
@@ -164,10 +168,276 @@ def _retrained(folder):
     return fresh
 
 
-def test_a_cut_journal_line_is_dropped(tmp_path) -> None:
-    """A journal whose last line a crash cut short still loads, without that line."""
-    checkpoint = Checkpoint(tmp_path)
-    checkpoint.append_sample({'trial': 1, 'reward': -1.0})
-    with open(checkpoint.journal_path, 'a') as f:
-        f.write('{"trial": 1, "rew')
-    assert checkpoint.samples() == [{'trial': 1, 'reward': -1.0}]
+
+class Reports(list):
+    """A reporter that keeps (kind, message) pairs."""
+
+    def __call__(self, kind: str, message: str) -> None:
+        self.append((kind, message))
+
+    def kinds(self) -> list[str]:
+        return [kind for kind, _ in self]
+
+
+def transitions(events: list) -> list[Transition]:
+    return [e for e in events if isinstance(e, Transition)]
+
+
+def trial_events(events: list) -> list[TrialEvent]:
+    return [e for e in events if isinstance(e, TrialEvent)]
+
+
+def learn(folder: pathlib.Path, trials: int, t0: float = 0.0, name: str = 'lspi',
+          reports: Reports | None = None) -> tuple[OnlineTrials, float, list]:
+    """A learner on folder that learns `trials` docked trials; returns it, the time, events."""
+    online = OnlineTrials.resume(Checkpoint(folder, reports), agent(name), CONFIG, report=reports)
+    t, events = t0, []
+    for _ in range(trials):
+        t, more = run_to_goal(online, t + 1.0)
+        events += more
+    online.update()
+    return online, t, events
+
+
+def journal_lines(folder: pathlib.Path) -> list[str]:
+    return (folder / 'samples.jsonl').read_text().splitlines()
+
+
+def test_freshness_is_judged_by_arrival_not_by_the_stamp() -> None:
+    """An observation stamped 8 s ahead, then silence: a stop obs_timeout_s after it arrived."""
+    trials = OnlineTrials(agent(), CONFIG)
+    trials.observe(100.0, True, 0.0, 2.0, arrived=100.0)
+    trials.decide(100.0, clock=100.0)
+    trials.observe(108.0, True, 0.0, 1.9, arrived=100.1)
+    assert trials.command(100.5, clock=100.5)[0] != (0.0, 0.0)
+    command, events = trials.command(100.7, clock=100.7)
+    assert command == (0.0, 0.0)
+    assert events[-1].outcome == Outcome.INTERRUPTED
+    assert events[-1].reason == 'no observation for 0.5 s', 'the silence stop says why'
+
+
+def test_a_stamp_from_the_future_is_refused_and_said_so() -> None:
+    """A stamp more than the tolerance ahead of the receiver's clock is not taken at all."""
+    reports = Reports()
+    trials = OnlineTrials(agent(), CONFIG, report=reports)
+    trials.observe(100.0, True, 0.0, 2.0, arrived=100.0, now=100.0)
+    trials.decide(100.0, clock=100.0)
+    trials.observe(108.0, True, 0.0, 1.9, arrived=100.1, now=100.1)
+    assert trials.observation_t == 100.0
+    assert reports.kinds() == ['future_stamp'] and '7.900 s in the future' in reports[0][1]
+    trials.observe(100.2, True, 0.0, 1.9, arrived=100.2, now=100.1)
+    assert trials.observation_t == 100.2, 'within the tolerance: taken'
+
+
+@pytest.mark.parametrize('alpha, distance', [
+    (math.nan, 1.5), (0.1, math.nan), (math.inf, 1.5), (0.1, -math.inf), (math.nan, math.nan)])
+def test_non_finite_observations_count_as_not_seen_and_never_reach_the_journal(
+        tmp_path, alpha, distance) -> None:
+    """NaN or inf with visible=true: the square not seen, warned, and the checkpoint stays good."""
+    reports = Reports()
+    online, t, _ = learn(tmp_path, 1, reports=reports)
+    online.observe(t + 1, True, 0.1, 2.0)
+    online.decide(t + 1)
+    online.observe(t + 2, True, alpha, distance)
+    assert online.decide(t + 2) == [], 'one decision without the square'
+    events = online.observe(t + 3, True, alpha, distance) + online.decide(t + 3)
+    assert trial_events(events)[-1].outcome == Outcome.LEFT_STATE_SPACE
+    online.update()
+    assert 'non_finite' in reports.kinds()
+    for line in journal_lines(tmp_path):
+        sample = json.loads(line)
+        assert all(math.isfinite(v) for v in sample['obs'] + sample['next_obs'])
+    again = OnlineTrials.resume(Checkpoint(tmp_path), agent('lspi'), CONFIG)
+    assert again.agent.steps == len(journal_lines(tmp_path)) == online.agent.steps
+
+
+def test_a_non_finite_observation_at_a_trial_start_starts_nothing() -> None:
+    """NaN values with visible=true before a trial: no trial, the robot searches."""
+    trials = OnlineTrials(agent(), CONFIG, report=Reports())
+    trials.observe(0.0, True, math.nan, math.nan)
+    assert trials.decide(0.0) == []
+    assert not trials.in_trial and trials.command(0.1)[0][1] > 0, 'searching'
+
+
+def test_a_negative_distance_is_refused_not_docked(tmp_path) -> None:
+    """A distance of -0.5 m: refused and warned; no +100, nothing of it journaled."""
+    reports = Reports()
+    online = OnlineTrials.resume(Checkpoint(tmp_path), agent(), CONFIG, report=reports)
+    online.observe(0.0, True, 0.0, 1.0)
+    online.decide(0.0)
+    assert online.observe(0.5, True, 0.0, -0.5) == []
+    assert online.in_trial and online.observation_t == 0.0
+    assert reports.kinds() == ['negative_distance'] and '-0.5' in reports[0][1]
+    online.observe(1.0, True, 0.0, 0.9)
+    online.decide(1.0)
+    assert [json.loads(line)['next_obs'][1] for line in journal_lines(tmp_path)] == [0.9]
+
+
+def test_a_cut_last_line_is_truncated_and_later_samples_all_replay(tmp_path) -> None:
+    """A crash cut the last line; more learning after the restart; every sample replays."""
+    first, t, _ = learn(tmp_path, 2)
+    kept = len(journal_lines(tmp_path))
+    with open(tmp_path / 'samples.jsonl', 'a') as f:
+        f.write('{"trial": 3, "obs": [0.1, 1.')
+    reports = Reports()
+    second, t, _ = learn(tmp_path, 2, t, reports=reports)
+    assert reports.kinds()[0] == 'journal_cut' and 'samples.jsonl' in reports[0][1]
+    lines = journal_lines(tmp_path)
+    assert all(json.loads(line) for line in lines), 'no line merged into the cut one'
+    assert len(lines) == kept + 2 * 3 == second.agent.steps
+    third = OnlineTrials.resume(Checkpoint(tmp_path), agent('lspi'), CONFIG)
+    assert third.agent.steps == len(lines)
+
+
+def test_a_bad_line_in_the_middle_is_skipped_counted_and_the_agent_rebuilt(tmp_path) -> None:
+    """Garbage inside the journal: said, skipped, every other sample learned."""
+    learn(tmp_path, 3)
+    lines = journal_lines(tmp_path)
+    (tmp_path / 'samples.jsonl').write_text('\n'.join(lines[:4] + ['#garbage#'] + lines[4:])
+                                            + '\n')
+    reports = Reports()
+    resumed = OnlineTrials.resume(Checkpoint(tmp_path, reports), agent('lspi'), CONFIG)
+    assert reports.kinds() == ['journal_bad_lines', 'agent_rebuilt']
+    assert 'skipped 1 unreadable line(s) (line 5)' in reports[0][1]
+    assert resumed.agent.steps == len(lines) and resumed.trial == 3
+    state = np.array([[0.1, 1.0]])
+    np.testing.assert_allclose(resumed.agent.q_values(state),
+                               _retrained(tmp_path).q_values(state))
+
+
+def _truncate(path: pathlib.Path) -> None:
+    path.write_bytes(path.read_bytes()[:len(path.read_bytes()) // 2])
+
+
+def _flip(path: pathlib.Path) -> None:
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+@pytest.mark.parametrize('damage', [
+    _truncate, lambda p: p.write_bytes(b''), lambda p: p.write_bytes(b'garbage' * 100), _flip,
+    lambda p: p.unlink()], ids=['truncated', 'empty', 'garbage', 'flipped_byte', 'missing'])
+def test_a_damaged_agent_is_rebuilt_from_the_journal(tmp_path, damage) -> None:
+    """agent.npz is a cache: missing or unreadable, it is rebuilt from the journal, said so."""
+    learn(tmp_path, 3)
+    damage(tmp_path / 'agent.npz')
+    reports = Reports()
+    resumed = OnlineTrials.resume(Checkpoint(tmp_path), agent('lspi'), CONFIG, report=reports)
+    assert reports.kinds() == ['agent_rebuilt']
+    assert str(tmp_path / 'agent.npz') in reports[0][1]
+    assert resumed.agent.steps == len(journal_lines(tmp_path)) and resumed.agent.trials == 3
+    state = np.array([[0.1, 1.0]])
+    np.testing.assert_allclose(resumed.agent.q_values(state),
+                               _retrained(tmp_path).q_values(state))
+    assert OnlineTrials.resume(Checkpoint(tmp_path), agent('lspi'), CONFIG,
+                               report=Reports()).agent.steps == resumed.agent.steps
+
+
+def test_a_folder_that_cannot_be_written_is_refused_at_once(tmp_path) -> None:
+    """A checkpoint folder that cannot be created or written: CheckpointError naming it."""
+    blocker = tmp_path / 'a_file'
+    blocker.write_text('')
+    with pytest.raises(CheckpointError, match=f'{blocker / "checkpoint"} cannot be written'):
+        Checkpoint(blocker / 'checkpoint')
+
+
+def test_learning_transitions_are_exactly_the_journal_and_evaluations_are_not_in_it(
+        tmp_path) -> None:
+    """Learning steps come out as transitions equal to the journal; evaluation steps too.
+
+    Evaluation trials' steps carry learning false and are not journaled.
+    """
+    online = OnlineTrials.resume(Checkpoint(tmp_path), agent(),
+                                 TrialConfig(eval_every=1, eval_trials=1))
+    t, events = run_to_goal(online, 1.0)
+    t, more = run_to_goal(online, t + 1.0)
+    events += more
+    learned = [tr for tr in transitions(events) if tr.learning]
+    evaluated = [tr for tr in transitions(events) if not tr.learning]
+    journal = [json.loads(line) for line in journal_lines(tmp_path)]
+    assert [(tr.trial, list(tr.obs), tr.action, tr.reward, list(tr.next_obs), tr.terminated,
+             tr.truncated) for tr in learned] == [
+        (s['trial'], s['obs'], s['action'], s['reward'], s['next_obs'], s['terminated'],
+         s['truncated']) for s in journal]
+    assert [tr.step for tr in learned] == [1, 2, 3]
+    assert [tr.trial for tr in evaluated] == [2, 2, 2] and evaluated[-1].terminated
+    assert len(journal) == 3
+
+
+def test_pause_stops_interrupts_and_unpause_goes_on_with_the_next_trial(tmp_path) -> None:
+    """Paused: stopped, the trial interrupted, no trial starts and nothing is journaled."""
+    online = OnlineTrials.resume(Checkpoint(tmp_path), agent(), CONFIG)
+    online.observe(0.0, True, 0.0, 2.0)
+    online.decide(0.0)
+    events = online.pause(0.5)
+    assert events[-1].outcome == Outcome.INTERRUPTED and events[-1].reason == 'paused'
+    journaled = journal_lines(tmp_path)
+    for t in (1.0, 2.0, 3.0):
+        assert online.observe(t, True, 0.0, 1.5) == [] and online.decide(t) == []
+        assert online.command(t + 0.1) == ((0.0, 0.0), [])
+    assert journal_lines(tmp_path) == journaled and online.paused
+    assert online.unpause(3.5) and not online.unpause(3.5)
+    online.observe(4.5, True, 0.0, 1.5)
+    assert trial_events(online.decide(4.5))[0] == TrialEvent(2, Outcome.STARTED, 0, 0.0, True)
+
+
+class Status(NamedTuple):
+    """What the reset double returns (dock_learning.reset.ResetStatus's fields)."""
+
+    command: tuple[float, float]
+    done: bool
+    failed: str | None
+
+
+class ScriptedReset:
+    """A stand-in for DriveReset that follows a script of statuses and records its inputs."""
+
+    def __init__(self, script: list[Status]) -> None:
+        self.script = list(script)
+        self.begun: list[tuple[float, Outcome]] = []
+        self.steps: list[tuple] = []
+
+    def begin(self, t: float, outcome: Outcome) -> None:
+        self.begun.append((t, outcome))
+
+    def step(self, t, obs, odom, hazard) -> Status:
+        self.steps.append((t, obs, odom, hazard))
+        return self.script.pop(0)
+
+
+def test_a_drive_reset_commands_between_trials_and_journals_nothing(tmp_path) -> None:
+    """After a trial the reset's commands are sent; no sample, no transition; then a trial."""
+    reset = ScriptedReset([Status((-0.1, 0.0), False, None), Status((0.0, 0.3), False, None),
+                           Status((0.0, 0.0), True, None)])
+    online = OnlineTrials.resume(Checkpoint(tmp_path), agent(), CONFIG, reset=reset)
+    t, _ = run_to_goal(online, 1.0)
+    assert reset.begun == [(t, Outcome.DOCKED)] and online.resetting
+    journaled = journal_lines(tmp_path)
+    online.observe(t + 0.1, True, 0.2, 0.5)
+    assert online.decide(t + 0.1) == []
+    assert online.command(t + 0.1, odom=(1.0, 0.0, 0.0), hazard='bumper') == (
+        (-0.1, 0.0), [])
+    assert reset.steps[0] == (t + 0.1, (True, 0.2, 0.5), (1.0, 0.0, 0.0), 'bumper')
+    assert online.command(t + 0.2)[0] == (0.0, 0.3)
+    assert online.command(t + 0.3) == ((0.0, 0.0), []) and not online.resetting
+    assert journal_lines(tmp_path) == journaled
+    online.observe(t + 0.4, True, 0.1, 1.2)
+    assert trial_events(online.decide(t + 0.4))[0].outcome == Outcome.STARTED
+
+
+def test_a_reset_that_gives_up_stops_the_robot_and_says_why() -> None:
+    """failed: RESET_FAILED with the reason, the robot still, no trial until unpause()."""
+    reset = ScriptedReset([Status((0.0, 0.3), False, None),
+                           Status((0.0, 0.3), False, 'square not found after 3 attempts')])
+    online = OnlineTrials(agent(), CONFIG, reset=reset)
+    t, _ = run_to_goal(online, 1.0)
+    online.command(t + 0.1)
+    command, events = online.command(t + 0.2)
+    assert command == (0.0, 0.0)
+    assert events == [TrialEvent(1, Outcome.RESET_FAILED, 0, 0.0, True,
+                                 'square not found after 3 attempts')]
+    assert online.stopped
+    online.observe(t + 2, True, 0.0, 1.0)
+    assert online.decide(t + 2) == [] and online.command(t + 2) == ((0.0, 0.0), [])
+    assert online.unpause(t + 3) and reset.begun[-1] == (t + 3, Outcome.INTERRUPTED)
