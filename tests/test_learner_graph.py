@@ -1,14 +1,21 @@
-"""learner_node in the simulated graph: safety when perception dies, and resuming after kill -9."""
+"""learner_node in the simulated graph: stops, resumes, transitions, pause and resume.
+
+Safety when perception dies, resuming after kill -9, its transitions against its journal, and
+a person pausing and resuming the session.
+"""
 
 from __future__ import annotations
 
 import json
 import pathlib
 import signal
+import time
 
-from dock_interfaces.msg import TrialEvent
+from dock_interfaces.msg import Transition, TrialEvent
 from dock_ros.qos import TRIAL_QOS
 from geometry_msgs.msg import Twist
+from rclpy.qos import QoSProfile
+from std_srvs.srv import Trigger
 
 from graph_harness import Graph
 
@@ -16,9 +23,10 @@ SIM = {'real_time_factor': 2.0, 'seed': 3}
 SIM_TIME = {'use_sim_time': True}
 
 
-def start_learner(graph: Graph, checkpoint: pathlib.Path | None = None, label: str = 'learner'):
-    """learner_node on sim time with a fast learner and no evaluation trials."""
-    params = {**SIM_TIME, 'algorithm': 'q_learning', 'eval_every': 0}
+def start_learner(graph: Graph, checkpoint: pathlib.Path | None = None, label: str = 'learner',
+                  **params):
+    """learner_node on sim time with a fast learner and (by default) no evaluation trials."""
+    params = {**SIM_TIME, 'algorithm': 'q_learning', 'eval_every': 0, **params}
     if checkpoint is not None:
         params['checkpoint_dir'] = str(checkpoint)
     return graph.start('dock_learning', 'learner_node', params=params, label=label)
@@ -90,3 +98,93 @@ def test_learner_killed_resumes_with_every_sample(graph: Graph, tmp_path: pathli
     # resumed learner goes on with the next trial number.
     graph.spin_until(lambda: any(t.trial > running for t in trials), 60.0, 'the next trial')
     assert min(t.trial for t in trials if t.trial > running) == running + 1
+
+
+def journal_samples(checkpoint: pathlib.Path) -> list[dict]:
+    """The learner's journal, line by line."""
+    return [json.loads(line) for line in (checkpoint / 'samples.jsonl').read_text().splitlines()]
+
+
+def test_published_transitions_are_the_journal(graph: Graph, tmp_path: pathlib.Path) -> None:
+    """dock/transition carries every learning sample as journaled, in order, and evaluations."""
+    checkpoint = tmp_path / 'checkpoint'
+    learner = start_learner(graph, checkpoint, eval_every=1, eval_trials=1)
+    transitions: list[Transition] = []
+    sub = graph.node.create_subscription(Transition, 'dock/transition', transitions.append,
+                                         QoSProfile(depth=1000))
+    trials = graph.subscribe('dock/trial', TrialEvent, qos=TRIAL_QOS)
+    # Matched before the world starts: no transition can go out before the probe hears it.
+    graph.spin_until(lambda: sub.get_publisher_count() > 0, 20.0,
+                     'the transition topic matched')
+    graph.start('dock_sim', 'sim_node', params=SIM)
+    graph.start('dock_perception', 'perception_node', params=SIM_TIME)
+
+    def ended(learning: bool) -> int:
+        return sum(t.outcome != TrialEvent.OUTCOME_STARTED and t.learning == learning
+                   for t in trials)
+
+    graph.spin_until(lambda: ended(True) >= 2 and ended(False) >= 1, 150.0,
+                     'two learning trials and an evaluation')
+    learner.signal(signal.SIGINT)
+    assert learner.wait(10.0) == 0, learner.log()
+    graph.spin_for(0.5)
+    learned = [t for t in transitions if t.learning]
+    assert [(t.trial, t.alpha, t.distance, t.action, t.reward, [t.next_alpha, t.next_distance],
+             t.terminated, t.truncated) for t in learned] == [
+        (s['trial'], *s['obs'], s['action'], s['reward'], s['next_obs'], s['terminated'],
+         s['truncated']) for s in journal_samples(checkpoint)]
+    evaluation = {t.trial for t in trials if not t.learning}
+    assert {t.trial for t in transitions if not t.learning} <= evaluation
+    assert all(t.trial not in evaluation for t in learned)
+    for trial in {t.trial for t in transitions}:
+        assert [t.step for t in transitions if t.trial == trial] == list(
+            range(1, 1 + sum(t.trial == trial for t in transitions)))
+
+
+def call(graph: Graph, service: str) -> Trigger.Response:
+    """Call a std_srvs/Trigger service of the graph and return its reply."""
+    client = graph.node.create_client(Trigger, service)
+    graph.spin_until(client.service_is_ready, 15.0, f'the service {service}')
+    future = client.call_async(Trigger.Request())
+    graph.spin_until(future.done, 10.0, f'the reply of {service}')
+    return future.result()
+
+
+def test_pause_stops_the_wheels_and_resume_goes_on_with_the_next_trial(
+        graph: Graph, tmp_path: pathlib.Path) -> None:
+    """~/pause mid-trial: a stop within a control period, no trial, nothing journaled; then on."""
+    checkpoint = tmp_path / 'checkpoint'
+    graph.start('dock_sim', 'sim_node', params=SIM)
+    graph.start('dock_perception', 'perception_node', params=SIM_TIME)
+    start_learner(graph, checkpoint)
+    trials = graph.subscribe('dock/trial', TrialEvent, qos=TRIAL_QOS)
+    commands: list[tuple[float, Twist]] = []
+    graph.node.create_subscription(Twist, 'cmd_vel',
+                                   lambda m: commands.append((time.monotonic(), m)), 100)
+    journal = checkpoint / 'samples.jsonl'
+    graph.spin_until(lambda: trials and trials[-1].outcome == TrialEvent.OUTCOME_STARTED
+                     and commands and commands[-1][1].linear.x > 0 and journal.exists()
+                     and trials[-1].trial in {s['trial'] for s in journal_samples(checkpoint)},
+                     60.0, 'a trial under way with samples')
+    paused_trial = trials[-1].trial
+    asked = time.monotonic()
+    reply = call(graph, '/learner/pause')
+    assert reply.success, reply.message
+    graph.spin_until(lambda: any(at > asked and m.linear.x == 0.0 for at, m in commands), 2.0,
+                     'a stop')
+    stop = next(at for at, m in commands if at > asked and m.linear.x == 0.0)
+    # One control period: 1 s of sim time, 0.5 s of wall time at real_time_factor 2.
+    assert stop - asked <= 0.5, stop - asked
+    journaled = journal.read_text()
+    events = len(trials)
+    graph.spin_for(3.0)
+    assert all(m.linear.x == 0.0 and m.angular.z == 0.0 for at, m in commands if at > stop)
+    assert journal.read_text() == journaled, 'nothing journaled while paused'
+    assert [(t.trial, t.outcome, t.reason) for t in trials[events - 1:]] == [
+        (paused_trial, TrialEvent.OUTCOME_INTERRUPTED, 'paused')], 'no trial while paused'
+    assert call(graph, '/learner/resume').success
+    graph.spin_until(lambda: any(t.trial > paused_trial for t in trials), 30.0, 'the next trial')
+    assert min(t.trial for t in trials if t.trial > paused_trial) == paused_trial + 1
+    resumed = time.monotonic()
+    graph.spin_until(lambda: any(at > resumed and m.linear.x > 0 for at, m in commands), 15.0,
+                     'the robot driving again')
