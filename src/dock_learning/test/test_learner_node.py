@@ -3,16 +3,28 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Iterator
+import math
+import sys
+import time
+import types
+from typing import Any, Iterator, NamedTuple
 
 import pytest
 import rclpy
+from dock_interfaces.msg import DockObservation, Transition as TransitionMsg, \
+    TrialEvent as TrialEventMsg
 from dock_ros.params import ParamError
+from dock_ros.qos import LATCHED_QOS, TRIAL_QOS
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
 from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
 from rclpy.parameter import Parameter
+from std_msgs.msg import Bool
 
 from dock_learning.learner_node import LearnerNode, NODE_PARAMS, TRIAL_PARAMS
-from dock_learning.online import TrialConfig
+from dock_learning.online import Outcome, TrialConfig
 
 
 @pytest.fixture
@@ -82,3 +94,114 @@ def test_an_integer_is_accepted_for_a_float_parameter(context: Context) -> None:
         assert isinstance(node.config.control_period_s, float)
     finally:
         node.destroy_node()
+
+
+class Status(NamedTuple):
+    """What the drive reset double returns (dock_learning.reset.ResetStatus's fields)."""
+
+    command: tuple[float, float]
+    done: bool
+    failed: str | None
+
+
+class BackOffThenGiveUp:
+    """A stand-in for DriveReset (no robot to reset here): reverses 5 ticks, then gives up."""
+
+    made: list[BackOffThenGiveUp] = []
+
+    def __init__(self, config, task, starts, rng) -> None:
+        self.begun: list = []
+        self.steps: list = []
+        BackOffThenGiveUp.made.append(self)
+
+    def begin(self, t: float, outcome) -> None:
+        self.begun.append(outcome)
+
+    def step(self, t, obs, odom, hazard) -> Status:
+        self.steps.append((obs, odom, hazard))
+        if len(self.steps) < 5:
+            return Status((-0.1, 0.0), False, None)
+        return Status((0.0, 0.0), False, 'no start found')
+
+
+class Rig:
+    """The node under test and a probe on one executor in the test's context."""
+
+    def __init__(self, context: Context, node: Node) -> None:
+        self.probe = Node('probe', context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.node = node
+        for n in (self.probe, node):
+            self.executor.add_node(n)
+
+    def spin_until(self, condition, timeout_s: float = 10.0, every=None) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while not condition() and time.monotonic() < deadline:
+            if every is not None:
+                every()
+            self.executor.spin_once(timeout_sec=0.05)
+        return condition()
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.probe.destroy_node()
+
+
+def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
+        context: Context, monkeypatch) -> None:
+    """reset:=drive: the reset's commands go out between trials, fed with odom and hazards.
+
+    When it gives up, the robot stops and a RESET_FAILED event says why.
+    """
+    fake = types.ModuleType('dock_learning.reset')
+    fake.DriveReset, fake.ResetConfig = BackOffThenGiveUp, lambda: None
+    monkeypatch.setitem(sys.modules, 'dock_learning.reset', fake)
+    node = learner(context, reset='drive', algorithm='q_learning', eval_every=0,
+                   control_period_s=0.2, cmd_rate_hz=20.0)
+    rig = Rig(context, node)
+    try:
+        trials, commands, transitions = [], [], []
+        rig.probe.create_subscription(TrialEventMsg, 'dock/trial', trials.append, TRIAL_QOS)
+        rig.probe.create_subscription(Twist, 'cmd_vel', commands.append, 100)
+        rig.probe.create_subscription(TransitionMsg, 'dock/transition', transitions.append, 100)
+        observations = rig.probe.create_publisher(DockObservation, 'dock/observation', 10)
+        odom = rig.probe.create_publisher(Odometry, 'odom', 10)
+        bumper = rig.probe.create_publisher(Bool, 'hazard/bumper', LATCHED_QOS)
+        bumper.publish(Bool(data=True))
+        pose = Odometry()
+        pose.pose.pose.position.x, pose.pose.pose.position.y = 1.0, 2.0
+        pose.pose.pose.orientation.z, pose.pose.pose.orientation.w = math.sin(0.25), math.cos(
+            0.25)
+        distance = [1.0]
+
+        def publish() -> None:
+            msg = DockObservation(visible=True, alpha=0.0, distance=distance[0])
+            msg.header.stamp = node.get_clock().now().to_msg()
+            observations.publish(msg)
+            odom.publish(pose)
+
+        assert rig.spin_until(lambda: min(p.get_subscription_count()
+                                          for p in (observations, odom, bumper)) > 0)
+        rig.spin_until(lambda: False, 0.3)
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_STARTED
+                                          for t in trials), every=publish)
+        distance[0] = 0.1
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_DOCKED
+                                          for t in trials), every=publish)
+        distance[0] = 0.5
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_RESET_FAILED
+                                          for t in trials), every=publish)
+        rig.spin_until(lambda: False, 0.5, every=publish)
+        reset = BackOffThenGiveUp.made[-1]
+        assert reset.begun == [Outcome.DOCKED]
+        seen, where, hazard = reset.steps[-1]
+        assert seen[:2] == (True, 0.0) and seen[2] == pytest.approx(0.5) and hazard == 'bumper'
+        assert where == pytest.approx((1.0, 2.0, 0.5))
+        assert any(c.linear.x == -0.1 for c in commands), 'the reset drove'
+        failed = next(t for t in trials if t.outcome == TrialEventMsg.OUTCOME_RESET_FAILED)
+        assert failed.reason == 'no start found' and failed.trial == 1
+        assert all(c.linear.x == 0.0 and c.angular.z == 0.0 for c in commands[-5:])
+        assert len(transitions) == node.trials.agent.steps == 1, 'none while resetting'
+    finally:
+        rig.close()
