@@ -34,7 +34,7 @@ class Perception:
 
     def __init__(self, graph: Graph) -> None:
         self.graph = graph
-        self.pub = graph.publisher('dock/observation', DockObservation)
+        self.pub = graph.publisher('dock/observation', DockObservation, timeout_s=30.0)
         self.timer = graph.node.create_timer(0.1, self.publish)
         self.last_s = 0.0
 
@@ -131,7 +131,7 @@ def test_end_session_stops_saves_everything_and_exits_0(graph: Graph,
     graph.spin_until(lambda: any(t.outcome == TrialEvent.OUTCOME_INTERRUPTED for t in trials),
                      5.0, 'the interrupted trial on dock/trial')
     assert [t.reason for t in trials if t.outcome == TrialEvent.OUTCOME_INTERRUPTED] == [
-        'paused']
+        'session ended']
 
 
 def run_refused(graph: Graph, params: dict, label: str = 'learner') -> str:

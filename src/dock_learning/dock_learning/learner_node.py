@@ -280,7 +280,7 @@ class LearnerNode(Node):
 
     def _on_end_session(self, request: Trigger.Request, response: Trigger.Response) -> Any:
         if not self._ended:
-            self._publish(self.trials.pause(self._now_s()))
+            self._publish(self.trials.pause(self._now_s(), reason='session ended'))
             self._stop()
             self._ended = True
             self.trials.update()

@@ -508,10 +508,10 @@ class OnlineTrials:
             return (0.0, 0.0), []
         return (float(status.command[0]), float(status.command[1])), []
 
-    def pause(self, t: float) -> list[Event]:
+    def pause(self, t: float, reason: str = 'paused') -> list[Event]:
         """Stop the robot and interrupt the running trial; no trial starts until unpause()."""
-        events = self._end(t, Outcome.INTERRUPTED, 0.0, None, terminated=False,
-                           reason='paused') if self._phase == _Phase.TRIAL else []
+        events = self._end(t, Outcome.INTERRUPTED, 0.0, None, terminated=False, reason=reason,
+                           then_reset=False) if self._phase == _Phase.TRIAL else []
         self._phase, self._command = _Phase.PAUSED, (0.0, 0.0)
         return events
 
@@ -590,12 +590,13 @@ class OnlineTrials:
                            terminated, truncated)]
 
     def _end(self, t: float, outcome: Outcome, reward: float | None,
-             next_obs: np.ndarray | None, terminated: bool, reason: str = '') -> list[Event]:
+             next_obs: np.ndarray | None, terminated: bool, reason: str = '',
+             then_reset: bool = True) -> list[Event]:
         """Close the trial: the last transition (if any) and the log; the robot stops.
 
         The policy update and the checkpoint wait for update(), so a caller can send the stop
         first: the update can take longer than a control period. With a drive reset, the
-        reset begins (except when the trial was paused).
+        reset begins (then_reset: not when the trial was paused).
         """
         events: list[Event] = []
         if reward is not None and next_obs is not None and outcome != Outcome.INTERRUPTED:
@@ -615,7 +616,7 @@ class OnlineTrials:
         self._checkpoint_pending = True
         self._phase, self._command, self._ended_t = _Phase.WAITING, (0.0, 0.0), t
         self._state = None
-        if self.reset is not None and reason != 'paused':
+        if self.reset is not None and then_reset:
             self.reset.begin(t, outcome)
             self._phase = _Phase.RESETTING
         return events

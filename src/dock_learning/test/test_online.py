@@ -441,3 +441,12 @@ def test_a_reset_that_gives_up_stops_the_robot_and_says_why() -> None:
     online.observe(t + 2, True, 0.0, 1.0)
     assert online.decide(t + 2) == [] and online.command(t + 2) == ((0.0, 0.0), [])
     assert online.unpause(t + 3) and reset.begun[-1] == (t + 3, Outcome.INTERRUPTED)
+
+
+def test_a_bearing_beyond_a_turn_is_the_same_bearing() -> None:
+    """A bearing of 2 pi + 0.02 rad is 0.02 rad: the trial goes on, not out of the space."""
+    trials = OnlineTrials(agent(), CONFIG)
+    trials.observe(0.0, True, 0.0, 2.0)
+    trials.decide(0.0)
+    assert trials.observe(0.5, True, 2 * math.pi + 0.02, 1.9) == [] and trials.in_trial
+    assert trials.observe(1.0, True, 4.0, 1.9)[-1].outcome == Outcome.LEFT_STATE_SPACE
