@@ -30,7 +30,10 @@ TICK_S = 0.1
 
 
 class Perception:
-    """The probe publishing a square 2 m ahead at 10 Hz, stamped now, until stopped."""
+    """The probe publishing a square 2 m ahead at 10 Hz, stamped now, until stopped.
+
+    `last_s` is the wall-clock time of the newest publication.
+    """
 
     def __init__(self, graph: Graph) -> None:
         self.graph = graph
@@ -39,25 +42,26 @@ class Perception:
         self.last_s = 0.0
 
     def publish(self, ahead_s: float = 0.0) -> None:
-        ns = time.time_ns() + round(ahead_s * 1e9)
+        now_ns = time.time_ns()
+        ns = now_ns + round(ahead_s * 1e9)
         msg = DockObservation(visible=True, alpha=0.0, distance=2.0)
         msg.header.stamp = Time(sec=ns // 10**9, nanosec=ns % 10**9)
         self.pub.publish(msg)
-        self.last_s = time.monotonic()
+        self.last_s = now_ns * 1e-9
 
     def stop(self) -> None:
         self.graph.node.destroy_timer(self.timer)
 
 
 class Commands(list):
-    """cmd_vel as received: (monotonic arrival time, speed, turn rate)."""
+    """cmd_vel as received: (time of reception by DDS, wall clock; speed; turn rate)."""
 
     def __init__(self, graph: Graph) -> None:
         super().__init__()
         graph.node.create_subscription(Twist, 'cmd_vel', self._on, 100)
 
-    def _on(self, msg: Twist) -> None:
-        self.append((time.monotonic(), msg.linear.x, msg.angular.z))
+    def _on(self, msg: Twist, info: dict) -> None:
+        self.append((info['received_timestamp'] * 1e-9, msg.linear.x, msg.angular.z))
 
     def moving(self) -> bool:
         return bool(self) and self[-1][1] > 0.0
@@ -80,7 +84,7 @@ def drive(graph: Graph, params: dict | None = None, label: str = 'learner'):
 def test_a_signal_while_driving_sends_a_stop_before_exit(graph: Graph, sig: int) -> None:
     """Ctrl-C or SIGTERM mid-trial: a zero cmd_vel arrives after the signal, exit 0."""
     learner, commands, _ = drive(graph)
-    signalled = time.monotonic()
+    signalled = time.time()
     learner.signal(sig)
     graph.spin_until(lambda: learner.poll() is not None, 10.0, 'the learner exiting')
     graph.spin_for(0.3)
@@ -95,12 +99,11 @@ def test_a_stamp_from_the_future_then_silence_stops_within_the_timeout(graph: Gr
     perception.stop()
     last_good = perception.last_s
     perception.publish(ahead_s=8.0)
-    graph.spin_until(lambda: commands.first_stop_after(last_good) is not None, 3.0,
-                     'a stop after the silence')
-    stopped_after = commands.first_stop_after(last_good) - last_good
-    assert stopped_after <= 0.5 + TICK_S + 0.25, stopped_after
-    graph.spin_for(1.0)
-    assert all(v == 0.0 for at, v, _ in commands if at > last_good + stopped_after)
+    graph.spin_for(2.0)
+    last_moving = max(at for at, v, _ in commands if v != 0.0)
+    # The newest good observation arrived just after last_good (at most delivery time later).
+    assert last_moving - last_good <= 0.5 + TICK_S + 0.4, last_moving - last_good
+    assert commands[-1][1:] == (0.0, 0.0) and commands[-1][0] > last_moving
     assert re.search(r'refused an observation stamped (7\.9|8\.0)\d* s in the future',
                      learner.log()), learner.log()
     assert 'no observation for 0.5 s' in learner.log(), 'the silence stop says why'

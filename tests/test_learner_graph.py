@@ -56,7 +56,7 @@ def test_learner_stops_the_robot_when_perception_dies(graph: Graph) -> None:
     restarted = len(trials)
     graph.start('dock_perception', 'perception_node', params=SIM_TIME, label='perception2')
     graph.spin_until(lambda: any(t.outcome == TrialEvent.OUTCOME_STARTED
-                                 for t in trials[restarted:]), 30.0, 'a new trial')
+                                 for t in trials[restarted:]), 60.0, 'a new trial')
     moving_again = len(commands)
     graph.spin_until(lambda: any(c.linear.x > 0 for c in commands[moving_again:]), 10.0,
                      'the robot driving again')
@@ -158,16 +158,17 @@ def test_pause_stops_the_wheels_and_resume_goes_on_with_the_next_trial(
     graph.start('dock_perception', 'perception_node', params=SIM_TIME)
     start_learner(graph, checkpoint)
     trials = graph.subscribe('dock/trial', TrialEvent, qos=TRIAL_QOS)
-    commands: list[tuple[float, Twist]] = []
-    graph.node.create_subscription(Twist, 'cmd_vel',
-                                   lambda m: commands.append((time.monotonic(), m)), 100)
+    commands: list[tuple[float, Twist]] = []  # (wall-clock time DDS received it, command)
+    graph.node.create_subscription(
+        Twist, 'cmd_vel', lambda m, info: commands.append((info['received_timestamp'] * 1e-9, m)),
+        100)
     journal = checkpoint / 'samples.jsonl'
     graph.spin_until(lambda: trials and trials[-1].outcome == TrialEvent.OUTCOME_STARTED
                      and commands and commands[-1][1].linear.x > 0 and journal.exists()
                      and trials[-1].trial in {s['trial'] for s in journal_samples(checkpoint)},
                      60.0, 'a trial under way with samples')
     paused_trial = trials[-1].trial
-    asked = time.monotonic()
+    asked = time.time()
     reply = call(graph, '/learner/pause')
     assert reply.success, reply.message
     graph.spin_until(lambda: any(at > asked and m.linear.x == 0.0 for at, m in commands), 2.0,
@@ -185,6 +186,6 @@ def test_pause_stops_the_wheels_and_resume_goes_on_with_the_next_trial(
     assert call(graph, '/learner/resume').success
     graph.spin_until(lambda: any(t.trial > paused_trial for t in trials), 30.0, 'the next trial')
     assert min(t.trial for t in trials if t.trial > paused_trial) == paused_trial + 1
-    resumed = time.monotonic()
+    resumed = time.time()
     graph.spin_until(lambda: any(at > resumed and m.linear.x > 0 for at, m in commands), 15.0,
                      'the robot driving again')

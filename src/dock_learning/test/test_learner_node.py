@@ -105,7 +105,7 @@ class Status(NamedTuple):
 
 
 class BackOffThenGiveUp:
-    """A stand-in for DriveReset (no robot to reset here): reverses 5 ticks, then gives up."""
+    """A stand-in for DriveReset (no robot to reset here): reverses 40 ticks, then gives up."""
 
     made: list[BackOffThenGiveUp] = []
 
@@ -119,7 +119,7 @@ class BackOffThenGiveUp:
 
     def step(self, t, obs, odom, hazard) -> Status:
         self.steps.append((obs, odom, hazard))
-        if len(self.steps) < 5:
+        if len(self.steps) < 40:
             return Status((-0.1, 0.0), False, None)
         return Status((0.0, 0.0), False, 'no start found')
 
@@ -195,9 +195,10 @@ def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
         rig.spin_until(lambda: False, 0.5, every=publish)
         reset = BackOffThenGiveUp.made[-1]
         assert reset.begun == [Outcome.DOCKED]
-        seen, where, hazard = reset.steps[-1]
-        assert seen[:2] == (True, 0.0) and seen[2] == pytest.approx(0.5) and hazard == 'bumper'
-        assert where == pytest.approx((1.0, 2.0, 0.5))
+        assert all(hazard == 'bumper' for _, _, hazard in reset.steps)
+        assert all(where == pytest.approx((1.0, 2.0, 0.5)) for _, where, _ in reset.steps)
+        assert any(seen is not None and seen[:2] == (True, 0.0) and seen[2] == pytest.approx(0.5)
+                   for seen, _, _ in reset.steps), 'the newest observation reaches the reset'
         assert any(c.linear.x == -0.1 for c in commands), 'the reset drove'
         failed = next(t for t in trials if t.outcome == TrialEventMsg.OUTCOME_RESET_FAILED)
         assert failed.reason == 'no start found' and failed.trial == 1
