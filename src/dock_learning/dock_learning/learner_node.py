@@ -22,10 +22,14 @@ a restart on the same folder resumes (see dock_learning.online).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import functools
 import math
+import signal
+import threading
 import time
-from typing import Any
+from typing import Any, Callable, Iterator
 
 import numpy as np
 import rclpy
@@ -112,6 +116,40 @@ TRIAL_PARAMS: dict[str, tuple[str, dict[str, Any]]] = {
 
 HAZARDS = ('bumper', 'cliff', 'wheel_drop')
 """The hazard/* topics a drive reset stops for."""
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold Ctrl-C and SIGTERM until the block is done, then act on them.
+
+    run_node's handlers raise KeyboardInterrupt wherever the main thread is: inside a callback
+    that would cut a sample between the journal and the agent, or an agent's save between its
+    rename and its clean-up. Only Python handlers (run_node's) are held; any other is left be.
+    """
+    held = (signal.SIGINT, signal.SIGTERM)
+    if threading.current_thread() is not threading.main_thread() or not all(
+            callable(signal.getsignal(s)) for s in held):
+        yield
+        return
+    caught: list[tuple[int, Any]] = []
+    previous = {s: signal.signal(s, lambda signum, frame: caught.append((signum, frame)))
+                for s in held}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        if caught:
+            previous[caught[0][0]](*caught[0])
+
+
+def _whole(callback: Callable) -> Callable:
+    """Run a callback with signals held (see _signals_held)."""
+    @functools.wraps(callback)
+    def run(*args: Any) -> Any:
+        with _signals_held():
+            return callback(*args)
+    return run
 
 
 def trial_params() -> dict[str, Param]:
@@ -214,6 +252,7 @@ class LearnerNode(Node):
         clock = self.get_clock() if self._sim_time else self._steady
         return clock.now().nanoseconds * 1e-9
 
+    @_whole
     def _on_observation(self, msg: DockObservation, info: dict) -> None:
         t = Time.from_msg(msg.header.stamp).nanoseconds * 1e-9
         events = self.trials.observe(t, msg.visible, msg.alpha, msg.distance,
@@ -244,6 +283,7 @@ class LearnerNode(Node):
     def _on_decision(self) -> None:
         self._decision_due = True
 
+    @_whole
     def _on_command(self) -> None:
         if self._ended:
             return
@@ -257,6 +297,7 @@ class LearnerNode(Node):
         self._send(speed, turn_rate)
         self.trials.update()
 
+    @_whole
     def _on_pause(self, request: Trigger.Request, response: Trigger.Response) -> Any:
         if self._ended or self.trials.paused:
             response.success, response.message = False, 'not running: nothing to pause'
@@ -271,6 +312,7 @@ class LearnerNode(Node):
         self.get_logger().info(response.message)
         return response
 
+    @_whole
     def _on_resume(self, request: Trigger.Request, response: Trigger.Response) -> Any:
         response.success = not self._ended and self.trials.unpause(self._now_s())
         response.message = 'resumed: the next trial follows' if response.success else \
@@ -278,6 +320,7 @@ class LearnerNode(Node):
         self.get_logger().info(response.message)
         return response
 
+    @_whole
     def _on_end_session(self, request: Trigger.Request, response: Trigger.Response) -> Any:
         if not self._ended:
             self._publish(self.trials.pause(self._now_s(), reason='session ended'))

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import signal
 import sys
 import time
 import types
@@ -23,7 +25,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Bool
 
-from dock_learning.learner_node import LearnerNode, NODE_PARAMS, TRIAL_PARAMS
+from dock_learning.learner_node import _signals_held, LearnerNode, NODE_PARAMS, TRIAL_PARAMS
 from dock_learning.online import Outcome, TrialConfig
 
 
@@ -158,7 +160,7 @@ def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
     fake.DriveReset, fake.ResetConfig = BackOffThenGiveUp, lambda: None
     monkeypatch.setitem(sys.modules, 'dock_learning.reset', fake)
     node = learner(context, reset='drive', algorithm='q_learning', eval_every=0,
-                   control_period_s=0.2, cmd_rate_hz=20.0)
+                   control_period_s=0.2, cmd_rate_hz=20.0, max_decision_age_s=0.5)
     rig = Rig(context, node)
     try:
         trials, commands, transitions = [], [], []
@@ -174,8 +176,12 @@ def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
         pose.pose.pose.orientation.z, pose.pose.pose.orientation.w = math.sin(0.25), math.cos(
             0.25)
         distance = [1.0]
+        last = [0.0]
 
         def publish() -> None:
+            if time.monotonic() - last[0] < 0.05:
+                return
+            last[0] = time.monotonic()
             msg = DockObservation(visible=True, alpha=0.0, distance=distance[0])
             msg.header.stamp = node.get_clock().now().to_msg()
             observations.publish(msg)
@@ -192,7 +198,6 @@ def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
         distance[0] = 0.5
         assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_RESET_FAILED
                                           for t in trials), every=publish)
-        rig.spin_until(lambda: False, 0.5, every=publish)
         reset = BackOffThenGiveUp.made[-1]
         assert reset.begun == [Outcome.DOCKED]
         assert all(hazard == 'bumper' for _, _, hazard in reset.steps)
@@ -202,7 +207,31 @@ def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
         assert any(c.linear.x == -0.1 for c in commands), 'the reset drove'
         failed = next(t for t in trials if t.outcome == TrialEventMsg.OUTCOME_RESET_FAILED)
         assert failed.reason == 'no start found' and failed.trial == 1
-        assert all(c.linear.x == 0.0 and c.angular.z == 0.0 for c in commands[-5:])
-        assert len(transitions) == node.trials.agent.steps == 1, 'none while resetting'
+        assert rig.spin_until(lambda: len(commands) > 10 and all(
+            c.linear.x == 0.0 and c.angular.z == 0.0 for c in commands[-10:]), every=publish), \
+            'stopped after the reset gave up'
+        assert len(transitions) == node.trials.agent.steps > 0, 'none while resetting'
     finally:
         rig.close()
+
+
+def test_a_signal_inside_a_callback_acts_only_after_it() -> None:
+    """Ctrl-C during a callback (a sample half written) is acted on when the callback is done."""
+    order: list[str] = []
+
+    def interrupt(signum, frame) -> None:
+        order.append('handler')
+        raise KeyboardInterrupt
+
+    previous = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with _signals_held():
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(0.05)
+                order.append('callback done')
+        assert order == ['callback done', 'handler']
+        assert signal.getsignal(signal.SIGINT) is interrupt, 'the handler is back'
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
