@@ -2,9 +2,14 @@
 
 `CommandGate` is the robot's safety at its input: a command that is not a finite number or
 exceeds what a Roomba can do is refused (and treated as no command), and without a fresh valid
-command the last one is kept for at most a timeout, then the robot stops. `SimRobot` moves along
-exact arcs for whatever speed and turn rate it is given, with the world's actuation noise drawn
-once per new command.
+command the last one is kept for at most a timeout, then the robot stops. Reverse (a negative
+speed) is a valid command. `SimRobot` moves along exact arcs for whatever speed and turn rate it
+is given, with the world's actuation noise drawn once per new command.
+
+With `wall=True` the wall the square hangs on (the plane x = 0) is solid: the round body
+(`dock_task.robot.ROBOT.body_radius_m`) stops where it touches it, `bumper` is true while it
+touches, and, as a Roomba in Safe mode stops its wheels on a bump, the robot stays stopped
+until a command that moves it away from the wall arrives.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ import math
 import numpy as np
 
 from dock_sim.world import arc_poses, BatchDockEnv, state_of, WorldConfig
+from dock_task.robot import ROBOT
 
 __all__ = ['CommandGate', 'SimRobot']
 
@@ -52,23 +58,38 @@ class CommandGate:
         return self._command
 
 
+_CONTACT_M = 1e-4
+"""Within this of the wall the body counts as touching it."""
+
+
 class SimRobot:
     """A unicycle in the docking world, integrated in closed form."""
 
     def __init__(self, config: WorldConfig | None = None,
-                 rng: np.random.Generator | None = None) -> None:
+                 rng: np.random.Generator | None = None, wall: bool = False,
+                 body_radius_m: float = ROBOT.body_radius_m) -> None:
         self.config = config or WorldConfig()
         self.rng = rng if rng is not None else np.random.default_rng()
+        self.wall = wall
+        """The wall is solid to the body (reset:=drive), not only scenery for the camera."""
+        self.body_radius_m = body_radius_m
         self._starts = BatchDockEnv(1, self.config, self.rng)
         self.pose = np.zeros(3)
         self._command = (0.0, 0.0)
         self._noisy = (0.0, 0.0)
+        self._stalled = False
         self.reset()
+
+    @property
+    def bumper(self) -> bool:
+        """True while the body touches the wall (always False without a solid wall)."""
+        return self.wall and self.pose[0] <= self.body_radius_m + _CONTACT_M
 
     def reset(self, pose: np.ndarray | None = None) -> np.ndarray:
         """Put the robot at pose, or at a random start of the world's start distribution."""
         self.pose = self._starts.sample_poses(1)[:, 0] if pose is None else np.array(
             pose, dtype=float)
+        self._stalled = False
         return self.pose.copy()
 
     def state(self) -> tuple[float, float]:
@@ -77,13 +98,37 @@ class SimRobot:
         return float(alpha), float(distance)
 
     def drive(self, speed: float, turn_rate: float, dt: float) -> np.ndarray:
-        """Drive for dt seconds at the given command; return the new pose."""
+        """Drive for dt seconds at the given command; return the new pose.
+
+        Against a solid wall the robot stops where its body touches it and stays stopped
+        (whatever it is told) until a command moving it away from the wall.
+        """
+        if self._stalled:
+            if speed * math.cos(self.pose[2]) <= 0:
+                return self.pose.copy()
+            self._stalled = False
         if (speed, turn_rate) != self._command:
             c = self.config
             speed_noise, turn_noise = self.rng.standard_normal(2)
             self._command = (speed, turn_rate)
             self._noisy = (speed * (1 + c.speed_noise * speed_noise),
                            turn_rate * (1 + c.turn_noise * turn_noise))
-        x, y, theta = arc_poses(*self.pose, *self._noisy, dt)
-        self.pose = np.array([x, y, theta])
+        pose = np.array(arc_poses(*self.pose, *self._noisy, dt))
+        if self.wall and pose[0] < self.body_radius_m:
+            pose = self._contact(dt)
+            self._stalled = True
+        self.pose = pose
         return self.pose.copy()
+
+    def _contact(self, dt: float) -> np.ndarray:
+        """The pose on this arc where the body first touches the wall (bisection in time)."""
+        low, high = 0.0, dt
+        for _ in range(30):
+            mid = (low + high) / 2
+            if arc_poses(*self.pose, *self._noisy, mid)[0] < self.body_radius_m:
+                high = mid
+            else:
+                low = mid
+        pose = np.array(arc_poses(*self.pose, *self._noisy, low))
+        pose[0] = max(pose[0], self.body_radius_m)
+        return pose

@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 import pytest
 
-from dock_sim.camera import CameraModel
+from dock_sim.camera import CAMERA_PRESETS, CameraModel
 from dock_sim.render import Renderer, Scene
 from dock_sim.world import state_of
 
@@ -170,3 +170,79 @@ def test_scene_without_the_square_draws_only_distractors() -> None:
     centre = Renderer(scene=CLEAN).corners_px(pose).mean(axis=0).round().astype(int)
     assert tuple(image[centre[1], centre[0]]) != (0, 120, 255)
     assert cv2.countNonZero(cv2.inRange(image, (0, 100, 200), (40, 140, 255))) > 50
+
+
+WEBCAM, WEBCAM_FIELD = CAMERA_PRESETS['webcam']
+
+
+def webcam_renderer() -> Renderer:
+    """A clean renderer through the webcam preset."""
+    return Renderer(WEBCAM, Scene(noise_std=0.0, lighting=(1.0, 1.0),
+                                  max_field_deg=WEBCAM_FIELD), np.random.default_rng(0))
+
+
+def test_webcam_projection_matches_opencv_plumb_bob() -> None:
+    """The webcam's project() is cv2.projectPoints with its plumb_bob coefficients."""
+    pts = np.random.default_rng(2).uniform([-1, -0.7, 1.0], [1, 0.7, 3], (100, 3))
+    ref, _ = cv2.projectPoints(pts.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), WEBCAM.k,
+                               np.array(WEBCAM.distortion))
+    np.testing.assert_allclose(WEBCAM.project(pts), ref.reshape(-1, 2), atol=1e-6)
+
+
+def test_webcam_rays_invert_its_projection_and_span_65_degrees() -> None:
+    """Rays through the webcam's pixels project back to them; the width spans 60-70 deg."""
+    u, v = np.meshgrid(np.linspace(0, 639, 17), np.linspace(0, 479, 13))
+    rays = WEBCAM.rays(u.ravel(), v.ravel())
+    np.testing.assert_allclose(WEBCAM.project(rays), np.stack([u.ravel(), v.ravel()], 1),
+                               atol=1e-6)
+    edge = WEBCAM.rays(np.array([0.0, 639.0]), np.array([239.5, 239.5]))
+    across = math.degrees(np.arctan2(edge[1, 0], edge[1, 2]) - np.arctan2(edge[0, 0],
+                                                                         edge[0, 2]))
+    assert 60.0 <= across <= 70.0
+
+
+def test_webcam_camera_info_is_plumb_bob() -> None:
+    """The webcam's CameraInfo: plumb_bob with five coefficients, its own K."""
+    info = WEBCAM.camera_info()
+    assert info['distortion_model'] == 'plumb_bob' and len(info['d']) == 5
+    assert info['k'][0] == WEBCAM.fx and info['d'][0] == WEBCAM.distortion[0]
+
+
+def test_camera_model_refuses_coefficients_of_the_wrong_model() -> None:
+    """A distortion tuple of the wrong length for its model, or an unknown model, is refused."""
+    with pytest.raises(ValueError, match='plumb_bob takes 5'):
+        CameraModel(distortion_model='plumb_bob')
+    with pytest.raises(ValueError, match='distortion_model must be one of'):
+        CameraModel(distortion_model='rational_polynomial')
+
+
+def test_webcam_loses_the_square_at_large_bearings() -> None:
+    """The webcam sees the square ahead but not at 40 deg, where the fisheye still does."""
+    webcam, fisheye = webcam_renderer(), Renderer(scene=CLEAN)
+    for distance in (0.6, 1.5, 2.8):
+        assert webcam.square_in_view(pose_seeing(0.0, distance))
+        assert webcam.square_in_view(pose_seeing(20.0 if distance > 1 else 10.0, distance))
+        assert not webcam.square_in_view(pose_seeing(40.0, distance))
+        assert fisheye.square_in_view(pose_seeing(40.0, distance))
+    assert not webcam.square_in_view(pose_seeing(0.0, 0.18))
+
+
+@pytest.mark.parametrize('alpha, distance, position', [
+    (0.0, 1.0, 0.0), (10.0, 0.6, -20.0), (-20.0, 2.0, 30.0)])
+def test_webcam_corners_lie_where_the_model_projects_them(alpha, distance, position) -> None:
+    """Through the webcam too, the painted square's corners are where the model puts them.
+
+    The extreme fully orange pixel of a right-angled corner lies up to a pixel inside it along
+    each axis (partly covered pixels are not pure orange): hence sqrt(2) px and a margin.
+    """
+    renderer = webcam_renderer()
+    pose = pose_seeing(alpha, distance, position)
+    assert renderer.square_in_view(pose)
+    mask = cv2.inRange(renderer.render(pose), (0, 100, 200), (40, 140, 255))
+    v, u = np.nonzero(mask)
+    corners = renderer.corners_px(pose)
+    centre = corners.mean(axis=0)
+    for corner in corners:
+        direction = (corner - centre) / np.linalg.norm(corner - centre)
+        extreme = np.argmax(u * direction[0] + v * direction[1])
+        assert np.linalg.norm(np.array([u[extreme], v[extreme]], float) - corner) <= 1.8

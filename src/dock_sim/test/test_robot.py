@@ -66,3 +66,51 @@ def test_resets_draw_from_the_start_distribution() -> None:
     alpha, distance = np.array(states).T
     assert np.degrees(np.abs(alpha)).max() <= 30.0 + 1e-9
     assert 1.2 <= distance.min() and distance.max() <= 2.6
+
+
+def test_robot_reverses_for_a_negative_speed() -> None:
+    """A negative speed drives backwards, away from the square it faces."""
+    robot = SimRobot(QUIET)
+    robot.reset(np.array([1.0, 0.0, math.pi]))
+    gate = CommandGate()
+    assert gate.offer(-0.2, 0.0, 0.0) is None
+    for _ in range(10):
+        robot.drive(*gate.command(0.0), 0.05)
+    assert robot.state()[1] == pytest.approx(1.1)
+    assert robot.state()[0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_without_the_solid_wall_the_body_passes_it() -> None:
+    """By default the wall is scenery: nothing stops the robot, no bumper."""
+    robot = SimRobot(QUIET)
+    robot.reset(np.array([0.3, 0.0, math.pi]))
+    robot.drive(0.1, 0.0, 5.0)
+    assert robot.pose[0] == pytest.approx(-0.2) and not robot.bumper
+
+
+def test_the_solid_wall_stops_the_body_where_it_touches() -> None:
+    """wall=True: the body stops at body_radius_m from the wall, the bumper pressed.
+
+    Forward and turning commands are then ignored until one moves the robot away.
+    """
+    robot = SimRobot(QUIET, wall=True)
+    heading = math.pi - 0.3
+    robot.reset(np.array([0.5, 0.2, heading]))
+    for _ in range(100):
+        robot.drive(0.1, 0.05, 0.05)
+    assert robot.bumper
+    assert robot.pose[0] == pytest.approx(robot.body_radius_m, abs=1e-6)
+    stalled = robot.pose.copy()
+    robot.drive(0.0, 0.5, 1.0)
+    robot.drive(0.1, 0.0, 1.0)
+    np.testing.assert_array_equal(robot.pose, stalled)
+    robot.drive(-0.1, 0.0, 1.0)
+    assert robot.pose[0] > robot.body_radius_m + 0.05 and not robot.bumper
+
+
+def test_the_solid_wall_lets_the_robot_drive_along_it_when_clear() -> None:
+    """A robot that never reaches the wall plane is not stopped by it."""
+    robot = SimRobot(QUIET, wall=True)
+    robot.reset(np.array([0.5, 0.0, math.pi / 2]))
+    robot.drive(0.1, 0.0, 5.0)
+    assert robot.pose[1] == pytest.approx(0.5) and not robot.bumper
