@@ -78,12 +78,18 @@ class SimRobot:
         self._command = (0.0, 0.0)
         self._noisy = (0.0, 0.0)
         self._stalled = False
+        self._velocity = (0.0, 0.0)
         self.reset()
 
     @property
     def bumper(self) -> bool:
         """True while the body touches the wall (always False without a solid wall)."""
-        return self.wall and self.pose[0] <= self.body_radius_m + _CONTACT_M
+        return self.wall and bool(self.pose[0] <= self.body_radius_m + _CONTACT_M)
+
+    @property
+    def velocity(self) -> tuple[float, float]:
+        """(speed m/s, turn rate rad/s) of the last drive(), actuation noise included."""
+        return self._velocity
 
     def reset(self, pose: np.ndarray | None = None) -> np.ndarray:
         """Put the robot at pose, or at a random start of the world's start distribution."""
@@ -105,6 +111,7 @@ class SimRobot:
         """
         if self._stalled:
             if speed * math.cos(self.pose[2]) <= 0:
+                self._velocity = (0.0, 0.0)
                 return self.pose.copy()
             self._stalled = False
         if (speed, turn_rate) != self._command:
@@ -114,9 +121,11 @@ class SimRobot:
             self._noisy = (speed * (1 + c.speed_noise * speed_noise),
                            turn_rate * (1 + c.turn_noise * turn_noise))
         pose = np.array(arc_poses(*self.pose, *self._noisy, dt))
+        self._velocity = self._noisy
         if self.wall and pose[0] < self.body_radius_m:
             pose = self._contact(dt)
             self._stalled = True
+            self._velocity = (0.0, 0.0)
         self.pose = pose
         return self.pose.copy()
 

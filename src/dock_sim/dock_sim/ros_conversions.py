@@ -3,15 +3,32 @@
 from __future__ import annotations
 
 import importlib
+import math
 from typing import Any
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from dock_interfaces.msg import DockObservation
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import Quaternion, TransformStamped, Twist
+from nav_msgs.msg import Odometry
 from sensor_msgs.msg import CameraInfo, Image
 
-__all__ = ['camera_info_msg', 'image_msg', 'message_class', 'observation_msg', 'twist_command']
+__all__ = ['camera_info_msg', 'image_msg', 'message_class', 'observation_msg', 'odometry_msg',
+           'transform_msg', 'twist_command', 'yaw_quaternion']
+
+
+def _diagonal(values: tuple[float, ...]) -> list[float]:
+    matrix = [0.0] * 36
+    for i, value in enumerate(values):
+        matrix[i * 7] = value
+    return matrix
+
+
+# Odometry covariance (row-major 6x6 over x, y, z, roll, pitch, yaw): wheel odometry of a
+# planar robot, a few centimetres and degrees; z, roll and pitch are not measured (a huge
+# variance says so, as planar robots' drivers do).
+_POSE_COVARIANCE = _diagonal((1e-3, 1e-3, 1e6, 1e6, 1e6, 3e-3))
+_TWIST_COVARIANCE = _diagonal((1e-3, 1e-3, 1e6, 1e6, 1e6, 3e-3))
 
 
 def image_msg(image: np.ndarray, stamp: Time, frame_id: str) -> Image:
@@ -63,3 +80,42 @@ def message_class(msgtype: str) -> type:
     """The Python class of a ROS type name such as 'sensor_msgs/msg/Image'."""
     package, kind, name = msgtype.split('/')
     return getattr(importlib.import_module(f'{package}.{kind}'), name)
+
+
+def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    """The unit quaternion (x, y, z, w) of a rotation by yaw about z."""
+    return 0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)
+
+
+def _quaternion(yaw: float) -> Quaternion:
+    x, y, z, w = yaw_quaternion(yaw)
+    return Quaternion(x=x, y=y, z=z, w=w)
+
+
+def odometry_msg(pose: Any, speed: float, turn_rate: float, stamp: Time, frame_id: str,
+                 child_frame_id: str) -> Odometry:
+    """nav_msgs/Odometry of a planar pose (x, y, yaw) and its velocity in the robot's frame."""
+    msg = Odometry()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.child_frame_id = child_frame_id
+    msg.pose.pose.position.x, msg.pose.pose.position.y = float(pose[0]), float(pose[1])
+    msg.pose.pose.orientation = _quaternion(float(pose[2]))
+    msg.pose.covariance = _POSE_COVARIANCE
+    msg.twist.twist.linear.x = float(speed)
+    msg.twist.twist.angular.z = float(turn_rate)
+    msg.twist.covariance = _TWIST_COVARIANCE
+    return msg
+
+
+def transform_msg(pose: Any, stamp: Time, frame_id: str,
+                  child_frame_id: str) -> TransformStamped:
+    """The transform frame_id -> child_frame_id of a planar pose (x, y, yaw)."""
+    msg = TransformStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.child_frame_id = child_frame_id
+    msg.transform.translation.x = float(pose[0])
+    msg.transform.translation.y = float(pose[1])
+    msg.transform.rotation = _quaternion(float(pose[2]))
+    return msg

@@ -1,42 +1,90 @@
 """sim_node: the simulated robot and camera, standing in for the Roomba and its camera.
 
 Subscribes `cmd_vel` (Twist, or TwistStamped with stamped:=true) and `dock/trial`; publishes
-`camera/image_raw`, `camera/camera_info`, `sim/ground_truth` and `/clock`. The node owns
-simulated time: it advances it by `physics_period_s` per tick, `real_time_factor` times faster
-than the wall clock, and every other node of the graph follows it with use_sim_time:=true.
-When a trial ends (a TrialEvent other than OUTCOME_STARTED), the robot is put at a new random
-start.
+`camera/image_raw`, `camera/camera_info`, `sim/ground_truth`, `odom` (with the TF
+odom -> base_footprint where tf2 is installed) and `/clock`. The node owns simulated time: it
+advances it by `physics_period_s` per tick, `real_time_factor` times faster than the wall clock,
+and every other node of the graph follows it with use_sim_time:=true.
+
+When a trial ends (a TrialEvent other than OUTCOME_STARTED), reset:=teleport puts the robot at
+a new random start; reset:=drive never moves it: the robot's own reset behaviour must drive it
+to a new start, and the wall the square hangs on is solid (`hazard/bumper` while the body
+touches it, the wheels stopped until a command moves the robot away).
 
 With robot:=serial the robot is a virtual Roomba behind a pseudo-terminal at `serial_link`,
 driven by driver_node over the Open Interface, real serial bytes included; sim_node then takes
-no cmd_vel and renders the virtual Roomba's pose. That robot runs on the wall clock, so the
-real-time factor is 1 in this mode.
+no cmd_vel, publishes no odometry (driver_node does) and renders the virtual Roomba's pose. That
+robot runs on the wall clock, so the real-time factor is 1 in this mode.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import importlib
+import math
+import pathlib
 
 import numpy as np
-import rclpy
 from builtin_interfaces.msg import Time
 from dock_interfaces.msg import DockObservation, TrialEvent
-from dock_ros.qos import TRIAL_QOS
+from dock_ros.params import declare_params, Param, ParamError
+from dock_ros.qos import LATCHED_QOS, TRIAL_QOS
+from dock_ros.run import run_node
+from dock_task.task import Outcome
 from geometry_msgs.msg import Twist, TwistStamped
-from rcl_interfaces.msg import ParameterDescriptor
+from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import CameraInfo, Image
+from std_msgs.msg import Bool
 
-from dock_sim.camera import CameraModel
+from dock_sim.camera import CAMERA_PRESETS
 from dock_sim.render import Renderer, Scene
 from dock_sim.robot import CommandGate, SimRobot
-from dock_sim.ros_conversions import camera_info_msg, image_msg, observation_msg, twist_command
+from dock_sim.ros_conversions import (camera_info_msg, image_msg, observation_msg,
+                                      odometry_msg, transform_msg, twist_command)
 from dock_sim.virtual_roomba import VirtualRoomba
 from dock_sim.world import WorldConfig
+
+PARAMS = {
+    'real_time_factor': Param(1.0, 'Simulated seconds per wall-clock second.', low=0.0,
+                              low_open=True, high=100.0),
+    'physics_period_s': Param(0.05, 'Simulated time advanced per tick; /clock is published per '
+                              'tick.', low=0.001, high=0.5),
+    'camera_rate_hz': Param(10.0, 'Camera frames per simulated second.', low=0.0,
+                            low_open=True, high=100.0),
+    'cmd_timeout_s': Param(0.5, 'Stop the robot when no valid command came for this long '
+                           '(sim time).', low=0.0, low_open=True, high=10.0),
+    'stamped': Param(False, 'Subscribe to cmd_vel as geometry_msgs/TwistStamped instead of '
+                     'Twist.'),
+    'seed': Param(0, 'Seed of the start poses, actuation noise and image noise.', low=0),
+    'square_size_m': Param(0.20, 'Side of the orange square.', low=0.0, low_open=True,
+                           high=2.0),
+    'distractors': Param(False, 'Put orange and square objects that are not the dock on the '
+                         'wall.'),
+    'noise_std': Param(4.0, 'Image sensor noise, standard deviation in intensity levels.',
+                       low=0.0, high=100.0),
+    'blur_sigma': Param(0.0, 'Gaussian blur of the optics in pixels (0 is sharp).', low=0.0,
+                        high=20.0),
+    'frame_id': Param('camera_optical_frame', 'frame_id of the images and camera info.'),
+    'camera': Param('fisheye', 'fisheye: the ~205 deg equidistant lens; webcam: a 66 deg '
+                    'pinhole USB webcam (plumb_bob).', choices=tuple(CAMERA_PRESETS)),
+    'reset': Param('teleport', 'teleport: a new random start after each trial; drive: never '
+                   'move the robot (its own reset behaviour must), the wall solid.',
+                   choices=('teleport', 'drive')),
+    'odom_frame_id': Param('odom', 'Frame of the odometry (header.frame_id of odom).'),
+    'base_frame_id': Param('base_footprint', 'The robot frame odometry tracks '
+                           '(child_frame_id).'),
+    'robot': Param('kinematic', 'kinematic: follow cmd_vel; serial: a virtual Roomba on a pty '
+                   'that driver_node drives.', choices=('kinematic', 'serial')),
+    'serial_link': Param('/tmp/virtual_roomba', 'robot:=serial: path of the virtual Roomba '
+                         'port.'),
+}
+"""sim_node's parameters, each with its range or allowed values."""
+
+_KNOWN_OUTCOMES = {int(o) for o in Outcome}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -54,26 +102,20 @@ class SimParams:
     noise_std: float
     blur_sigma: float
     frame_id: str
+    camera: str
+    reset: str
+    odom_frame_id: str
+    base_frame_id: str
     robot: str
     serial_link: str
 
 
-_DESCRIPTIONS = {
-    'real_time_factor': (1.0, 'Simulated seconds per wall-clock second.'),
-    'physics_period_s': (0.05, 'Simulated time advanced per tick; /clock is published per tick.'),
-    'camera_rate_hz': (10.0, 'Camera frames per simulated second.'),
-    'cmd_timeout_s': (0.5, 'Stop the robot when no valid command came for this long (sim time).'),
-    'stamped': (False, 'Subscribe to cmd_vel as geometry_msgs/TwistStamped instead of Twist.'),
-    'seed': (0, 'Seed of the start poses, actuation noise and image noise.'),
-    'square_size_m': (0.20, 'Side of the orange square.'),
-    'distractors': (False, 'Put orange and square objects that are not the dock on the wall.'),
-    'noise_std': (4.0, 'Image sensor noise, standard deviation in intensity levels.'),
-    'blur_sigma': (0.0, 'Gaussian blur of the optics in pixels (0 is sharp).'),
-    'frame_id': ('camera_optical_frame', 'frame_id of the images and camera info.'),
-    'robot': ('kinematic', 'kinematic: follow cmd_vel; serial: a virtual Roomba on a pty that '
-                           'driver_node drives.'),
-    'serial_link': ('/tmp/virtual_roomba', 'robot:=serial: path of the virtual Roomba port.'),
-}
+def _tf_message_class() -> type | None:
+    """tf2_msgs/TFMessage where tf2 is installed (a full ROS install), else None."""
+    try:
+        return importlib.import_module('tf2_msgs.msg').TFMessage
+    except ImportError:
+        return None
 
 
 class SimNode(Node):
@@ -81,27 +123,24 @@ class SimNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('sim', **kwargs)
-        for name, (default, description) in _DESCRIPTIONS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=description))
-        p = SimParams(**{name: self.get_parameter(name).value for name in _DESCRIPTIONS})
-        if p.real_time_factor <= 0 or p.physics_period_s <= 0 or p.camera_rate_hz <= 0:
-            raise ValueError('real_time_factor, physics_period_s and camera_rate_hz must be '
-                             f'positive, got {p.real_time_factor}, {p.physics_period_s}, '
-                             f'{p.camera_rate_hz}')
-        if p.robot not in ('kinematic', 'serial'):
-            raise ValueError(f"robot must be 'kinematic' or 'serial', got {p.robot!r}")
+        p = SimParams(**declare_params(self, PARAMS))
+        if p.robot == 'serial' and not pathlib.Path(p.serial_link).parent.is_dir():
+            raise ParamError(f'parameter serial_link: got {p.serial_link!r}, whose folder does '
+                             'not exist; allowed: a path in an existing folder')
         if p.robot == 'serial' and p.real_time_factor != 1.0:
             self.get_logger().warning('robot:=serial runs on the wall clock: real_time_factor '
                                       f'{p.real_time_factor} ignored, using 1.0')
             p = dataclasses.replace(p, real_time_factor=1.0)
         self.params = p
         rng = np.random.default_rng(p.seed)
-        self.camera = CameraModel(frame_id=p.frame_id)
+        model, field_deg = CAMERA_PRESETS[p.camera]
+        self.camera = dataclasses.replace(model, frame_id=p.frame_id)
         self.renderer = Renderer(self.camera, Scene(square_size_m=p.square_size_m,
                                                     distractors=p.distractors,
                                                     noise_std=p.noise_std,
-                                                    blur_sigma=p.blur_sigma), rng)
-        self.robot = SimRobot(WorldConfig(), rng)
+                                                    blur_sigma=p.blur_sigma,
+                                                    max_field_deg=field_deg), rng)
+        self.robot = SimRobot(WorldConfig(), rng, wall=p.reset == 'drive')
         self.gate = CommandGate(timeout_s=p.cmd_timeout_s)
         self.roomba = None
         if p.robot == 'serial':
@@ -113,26 +152,45 @@ class SimNode(Node):
         self._frame_ns = round(1e9 / p.camera_rate_hz)
         self._next_frame_ns = 0
         self._refused: set[str] = set()
+        self._odom_pose = np.zeros(3)
+        self._bumper: bool | None = None
 
         qos = QoSProfile(depth=2)
         self._image_pub = self.create_publisher(Image, 'camera/image_raw', qos)
         self._info_pub = self.create_publisher(CameraInfo, 'camera/camera_info', qos)
         self._truth_pub = self.create_publisher(DockObservation, 'sim/ground_truth', 10)
         self._clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
+        self._odom_pub = self._tf_pub = self._bumper_pub = None
         if self.roomba is not None:
             self.get_logger().info(f'virtual Roomba on {self.roomba.port}: run driver_node '
                                    f'with port:={self.roomba.port}')
-        elif p.stamped:
-            self.create_subscription(TwistStamped, 'cmd_vel',
-                                     lambda m: self._on_cmd_vel(m.twist), 10)
+            if p.reset == 'drive':
+                self.get_logger().warning(
+                    'robot:=serial: the virtual Roomba has no wall, so with reset:=drive the '
+                    'wall is scenery only and no bump is reported')
         else:
-            self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, 10)
+            if p.stamped:
+                self.create_subscription(TwistStamped, 'cmd_vel',
+                                         lambda m: self._on_cmd_vel(m.twist), 10)
+            else:
+                self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, 10)
+            self._odom_pub = self.create_publisher(Odometry, 'odom', 10)
+            tf_message = _tf_message_class()
+            if tf_message is None:
+                self.get_logger().info('tf2_msgs is not installed: no TF published, odom only')
+            else:
+                self._tf_message = tf_message
+                self._tf_pub = self.create_publisher(tf_message, '/tf', 10)
+            if p.reset == 'drive':
+                self._bumper_pub = self.create_publisher(Bool, 'hazard/bumper', LATCHED_QOS)
         self.create_subscription(TrialEvent, 'dock/trial', self._on_dock_trial, TRIAL_QOS)
         self.create_timer(p.physics_period_s / p.real_time_factor, self._on_tick,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+        alpha, distance = self.robot.state()
         self.get_logger().info(
-            f'simulating at {p.real_time_factor}x real time, camera at {p.camera_rate_hz} Hz, '
-            f'robot starts at alpha/distance {self.robot.state()}')
+            f'simulating at {p.real_time_factor}x real time, camera {p.camera} at '
+            f'{p.camera_rate_hz} Hz, reset:={p.reset}, robot starts at alpha '
+            f'{math.degrees(alpha):.1f} deg, distance {distance:.2f} m')
 
     def _stamp(self) -> Time:
         return Time(sec=self._sim_ns // 1_000_000_000, nanosec=self._sim_ns % 1_000_000_000)
@@ -148,7 +206,19 @@ class SimNode(Node):
                 f'refused cmd_vel: {refusal[1]}; treated as no command (logged once per kind)')
 
     def _on_dock_trial(self, event: TrialEvent) -> None:
+        if event.outcome not in _KNOWN_OUTCOMES:
+            self.get_logger().warning(
+                f'ignoring dock/trial event of trial {event.trial}: unknown outcome '
+                f'{event.outcome} (known: {sorted(_KNOWN_OUTCOMES)})')
+            return
         if event.outcome == TrialEvent.OUTCOME_STARTED:
+            return
+        outcome = Outcome(event.outcome).name.lower()
+        if self.params.reset == 'drive':
+            alpha, distance = self.robot.state()
+            self.get_logger().info(
+                f'trial {event.trial} ended ({outcome}) at alpha {math.degrees(alpha):.1f} '
+                f'deg, distance {distance:.2f} m; reset:=drive: the robot stays there')
             return
         self.gate = CommandGate(timeout_s=self.params.cmd_timeout_s)
         pose = self.robot.reset()
@@ -156,21 +226,41 @@ class SimNode(Node):
             self.roomba.set_pose(*pose)
         alpha, distance = self.robot.state()
         self.get_logger().info(
-            f'trial {event.trial} ended (outcome {event.outcome}); new start at alpha '
-            f'{np.degrees(alpha):.1f} deg, distance {distance:.2f} m')
+            f'trial {event.trial} ended ({outcome}); new start at alpha '
+            f'{math.degrees(alpha):.1f} deg, distance {distance:.2f} m')
 
     def _on_tick(self) -> None:
         self._sim_ns += self._period_ns
+        dt = self.params.physics_period_s
         if self.roomba is not None:
             self.robot.pose = np.array(self.roomba.pose)
+            speed = turn_rate = 0.0
         else:
             speed, turn_rate = self.gate.command(self._now_s())
-            self.robot.drive(speed, turn_rate, self.params.physics_period_s)
+            before = self.robot.pose.copy()
+            after = self.robot.drive(speed, turn_rate, dt)
+            self._odom_pose = _carry(self._odom_pose, before, after)
         stamp = self._stamp()
         self._clock_pub.publish(ClockMsg(clock=stamp))
+        if self._odom_pub is not None:
+            self._publish_odom(stamp, *self.robot.velocity)
+        if self._bumper_pub is not None and self.robot.bumper != self._bumper:
+            self._bumper = self.robot.bumper
+            self._bumper_pub.publish(Bool(data=self._bumper))
+            if self._bumper:
+                self.get_logger().info('bumper: the body touches the wall; wheels stopped '
+                                       'until a command moves the robot away')
         if self._sim_ns >= self._next_frame_ns:
             self._next_frame_ns += self._frame_ns
             self._publish_frame(stamp)
+
+    def _publish_odom(self, stamp: Time, speed: float, turn_rate: float) -> None:
+        p = self.params
+        self._odom_pub.publish(odometry_msg(self._odom_pose, speed, turn_rate, stamp,
+                                            p.odom_frame_id, p.base_frame_id))
+        if self._tf_pub is not None:
+            self._tf_pub.publish(self._tf_message(transforms=[transform_msg(
+                self._odom_pose, stamp, p.odom_frame_id, p.base_frame_id)]))
 
     def _publish_frame(self, stamp: Time) -> None:
         pose = self.robot.pose
@@ -188,16 +278,22 @@ class SimNode(Node):
         super().destroy_node()
 
 
+def _carry(odom: np.ndarray, before: np.ndarray, after: np.ndarray) -> np.ndarray:
+    """Odometry moved by the robot's motion from pose before to after (world frame).
+
+    As wheel odometry does: it starts at zero and follows the wheels, so a teleport (the
+    robot carried to a start) does not move it.
+    """
+    c, s = math.cos(before[2]), math.sin(before[2])
+    dx, dy = after[0] - before[0], after[1] - before[1]
+    forward, left = c * dx + s * dy, -s * dx + c * dy
+    c, s = math.cos(odom[2]), math.sin(odom[2])
+    yaw = math.remainder(odom[2] + after[2] - before[2], 2 * math.pi)
+    return np.array([odom[0] + c * forward - s * left, odom[1] + s * forward + c * left, yaw])
+
+
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = SimNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(SimNode, args, name='sim')
 
 
 if __name__ == '__main__':
