@@ -8,11 +8,14 @@ command to send. After `begin()` it:
    not see all of it, and reversing keeps a bearing small: alpha' = -|v| sin(alpha) / d);
 2. searches, if the square is not in view, with the paper's search (Section V.B): turn in
    place by one 10 degree step, hold still one control period to look, again;
-3. draws a target (distance, bearing) from the start distribution and servos to it from
-   perception: it faces the square and drives along the line of sight to the target distance
-   (forward or in reverse), then turns in place to the target bearing (a turn about the
-   robot's centre changes the bearing and nothing else);
-4. is done once the target has held within tolerance for `settle_s`, stopped, square in view.
+3. with odometry, drives to the target's position: a point at the target distance and
+   position angle from the square, reached by odometry (turn toward it, drive straight; the
+   straight line between two points of the state space stays in it, and off the wall);
+4. servos to the target (distance, bearing) from perception: it faces the square and drives
+   along the line of sight to the target distance (forward or in reverse), then turns in place
+   to the target bearing (a turn about the robot's centre changes the bearing and nothing
+   else);
+5. is done once the target has held within tolerance for `settle_s`, stopped, square in view.
 
 Between observations the square's position is carried in the robot's frame by dead reckoning:
 from the odometry when there is some, else from the commands sent. The estimate is what keeps
@@ -25,9 +28,17 @@ within `attempt_timeout_s` is retried; after `max_attempts` the reset fails, sto
 why. A full turn of search without a sighting fails it at once: with the square nowhere in
 view there is no safe way to drive.
 
-Only the start's distance and bearing are controlled: the position angle from the wall's
-normal is not observable from (alpha, distance), and backing off along the line of sight
-keeps it where the trial left it.
+The target is drawn from the start distribution: distance, bearing and position angle from
+the wall's normal. The position angle is not observable from (alpha, distance). With odometry
+the wall's normal is estimated: first as the direction from the square to the robot at the
+session's first sighting (a session starts with the robot in front of the square), then from
+every bump: a round body touching the wall puts its centre `body_radius_m` from the wall's
+line through the square, which leaves two candidate normals. A candidate that would put a
+place the robot has been (where each reset began) behind the wall is wrong; of two left, the
+one nearer the estimate so far is kept. The estimate is the mean of the last bumps' normals.
+Targets' position angles are measured from the estimate. Without odometry only distance and
+bearing are controlled, and backing off along the line of sight keeps the position angle where
+the trial left it.
 """
 
 from __future__ import annotations
@@ -39,6 +50,7 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
+from dock_task.robot import ROBOT
 from dock_task.starts import StartDistribution
 from dock_task.task import Outcome
 
@@ -68,7 +80,7 @@ class ResetConfig:
     """Speed of the back-offs (after a trial, after a bump)."""
     drive_speed_m_s: float = 0.2
     """Largest speed while servoing to the target distance, forward or in reverse."""
-    turn_rate_deg_s: float = 30.0
+    servo_turn_rate_deg_s: float = 30.0
     """Largest turn rate while servoing (in place)."""
     distance_gain: float = 1.0
     """Speed per metre of distance error (1/s)."""
@@ -95,6 +107,12 @@ class ResetConfig:
     """Targets and reversing stay this far inside the state space's distance limit."""
     view_alpha_deg: float = 80.0
     """Targets' bearings are drawn within this: the camera must see the square there."""
+    position_deg: float | None = None
+    """Targets' position angles, uniform in +-this (None: the start distribution's)."""
+    waypoint_tolerance_m: float = 0.05
+    """With odometry, the target's position is reached within this."""
+    body_radius_m: float = ROBOT.body_radius_m
+    """Radius of the round body: how far from the wall its centre is at a bump."""
     bump_reverse_m: float = 0.15
     """After a bump, back off this far before the next attempt."""
     max_attempts: int = 3
@@ -103,10 +121,11 @@ class ResetConfig:
     """An attempt that has not reached its start after this long is given up."""
 
     def __post_init__(self) -> None:
-        for name in ('reverse_speed_m_s', 'drive_speed_m_s', 'turn_rate_deg_s',
+        for name in ('reverse_speed_m_s', 'drive_speed_m_s', 'servo_turn_rate_deg_s',
                      'distance_gain', 'alpha_gain', 'drive_alpha_deg', 'distance_tolerance_m',
                      'alpha_tolerance_deg', 'aim', 'min_speed_m_s', 'min_turn_rate_deg_s',
-                     'smoothing', 'view_alpha_deg', 'attempt_timeout_s'):
+                     'smoothing', 'view_alpha_deg', 'attempt_timeout_s',
+                     'waypoint_tolerance_m', 'body_radius_m'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be a positive number, got {value}')
@@ -117,6 +136,9 @@ class ResetConfig:
         for name in ('smoothing', 'aim'):
             if getattr(self, name) > 1:
                 raise ValueError(f'{name} must be in (0, 1], got {getattr(self, name)}')
+        if self.position_deg is not None and not (math.isfinite(self.position_deg)
+                                                  and 0 <= self.position_deg < 90):
+            raise ValueError(f'position_deg must be in [0, 90) or None, got {self.position_deg}')
         if self.max_attempts < 1:
             raise ValueError(f'max_attempts must be at least 1, got {self.max_attempts}')
 
@@ -135,6 +157,7 @@ class ResetStatus(NamedTuple):
 class _Phase(enum.Enum):
     IDLE = 'idle'
     BACK_OFF = 'back_off'
+    GOTO = 'goto'
     SEARCH = 'search'
     DRIVE = 'drive'
     BEARING = 'bearing'
@@ -143,6 +166,8 @@ class _Phase(enum.Enum):
 
 
 _STOP = (0.0, 0.0)
+_BUMP_NORMALS = 5
+"""The wall's normal is the mean of this many last bumps' estimates."""
 
 
 class DriveReset:
@@ -163,6 +188,15 @@ class DriveReset:
         self._failed: str | None = None
         self.target: tuple[float, float] | None = None
         """The (distance, alpha) being driven to: the start this reset places the robot at."""
+        self.target_position: float | None = None
+        """The target's position angle from the wall's normal (radians), used with odometry."""
+        self.normal: float | None = None
+        """The wall's normal as odometry sees it (its yaw), estimated as the module says."""
+        self._bump_normals: list[float] = []
+        self._visited: list[tuple[float, float]] = []
+        self._waypoint_done = False
+        self._seen = False
+        self._visit_pending = False
         self.attempts = 0
         """Attempts begun by the current reset."""
         self._square: tuple[float, float] | None = None
@@ -180,7 +214,7 @@ class DriveReset:
 
     @property
     def phase(self) -> str:
-        """What the reset is doing: idle, back_off, search, drive, bearing, done or failed."""
+        """What it does: idle, back_off, goto, search, drive, bearing, done or failed."""
         return self._phase.value
 
     @property
@@ -202,6 +236,7 @@ class DriveReset:
             self._square = (self.task.goal_distance_m, 0.0)
         self._new_attempt(t)
         self._start_back_off(self.config.reverse_m)
+        self._visit_pending = True
 
     def step(self, t: float, obs: tuple[bool, float, float] | None,
              odom: tuple[float, float, float] | None, hazard: str | None) -> ResetStatus:
@@ -214,18 +249,24 @@ class DriveReset:
         self._dead_reckon(t, odom)
         if self._phase in (_Phase.IDLE, _Phase.DONE, _Phase.FAILED):
             return self._status(_STOP)
-        if hazard is not None:
-            if hazard not in HAZARDS:
-                return self._fail(f'unknown hazard {hazard!r} (known: {", ".join(HAZARDS)})')
-            if hazard != 'bumper':
-                return self._fail(f'{hazard.replace("_", " ")} during the reset')
-            if self._phase != _Phase.BACK_OFF or self._command[0] >= 0:
-                return self._bumped(t)
         visible = obs is not None and bool(obs[0])
         if obs is not None:
             self._fresh_t = t
             if visible:
                 self._see(float(obs[1]), float(obs[2]))
+        self._locate(odom)
+        if self._visit_pending and odom is not None:
+            self._visited.append((odom[0], odom[1]))
+        self._visit_pending = False
+        if hazard is not None:
+            if hazard not in HAZARDS:
+                return self._fail(f'unknown hazard {hazard!r} (known: {", ".join(HAZARDS)})')
+            if hazard != 'bumper':
+                return self._fail(f'{hazard.replace("_", " ")} during the reset')
+            self._learn_wall(odom)
+            # Backing off is the answer to a bump already (a Roomba's bumper is at its front).
+            if self._phase != _Phase.BACK_OFF:
+                return self._bumped(t)
         if t - self._attempt_t > self.config.attempt_timeout_s:
             stale = t - self._fresh_t
             why = (f'no fresh observation for {stale:.1f} s' if stale > 1.0 else
@@ -235,13 +276,20 @@ class DriveReset:
         if obs is None:
             return self._status(_STOP)
         if self._phase == _Phase.BACK_OFF:
-            return self._status(self._back_off_command(t, visible))
+            return self._status(self._back_off_command(t, visible, odom))
+        if self._phase == _Phase.GOTO:
+            command = self._goto_command(odom)
+            if command is not None:
+                return self._status(command)
+            self._phase = _Phase.DRIVE
         if not visible:
             if self._phase != _Phase.SEARCH:
                 self._start_search(t)
             return self._status(self._search_command(t))
         if self._phase == _Phase.SEARCH:
-            self._phase = _Phase.DRIVE
+            self._phase = _Phase.DRIVE if self._waypoint(odom) is None else _Phase.GOTO
+            if self._phase == _Phase.GOTO:
+                return self._status(_STOP)
         return self._status(self._servo_command(t))
 
     # -- phases ----------------------------------------------------------------------------
@@ -250,7 +298,8 @@ class DriveReset:
         self.attempts += 1
         self._attempt_t = t
         self._settled_t = None
-        self.target = self._draw_target()
+        self._waypoint_done = False
+        self.target, self.target_position = self._draw_target()
 
     def _next_attempt(self, t: float, why: str) -> bool:
         """End the attempt; False (and failed) when none is left."""
@@ -265,7 +314,7 @@ class DriveReset:
         if not self._next_attempt(t, 'bumped into something'):
             return self._status(_STOP)
         self._start_back_off(self.config.bump_reverse_m, always=True)
-        return self._status(self._back_off_command(t, False))
+        return self._status(self._back_off_command(t, False, None))
 
     def _start_back_off(self, distance_m: float, always: bool = False) -> None:
         self._phase = _Phase.BACK_OFF
@@ -273,17 +322,49 @@ class DriveReset:
         self._back_off_m = distance_m
         self._back_off_always = always
 
-    def _back_off_command(self, t: float, visible: bool) -> tuple[float, float]:
+    def _back_off_command(self, t: float, visible: bool,
+                          odom: tuple[float, float, float] | None) -> tuple[float, float]:
         """Reverse straight while it is known to be safe (or after a bump); then go on."""
         estimate = self.estimate
         safe = self._back_off_always if estimate is None else estimate[0] < self._limit_m
         if self._travel_m < self._back_off_m and safe:
             return -self.config.reverse_speed_m_s, 0.0
-        if visible:
+        if self._waypoint(odom) is not None:
+            self._phase = _Phase.GOTO
+        elif visible:
             self._phase = _Phase.DRIVE
         else:
             self._start_search(t)
         return _STOP
+
+    def _waypoint(self, odom: tuple[float, float, float] | None) -> tuple[float, float] | None:
+        """The target's position in odometry, while it is known and not yet reached."""
+        if self._waypoint_done or odom is None or self.normal is None or self._square is None:
+            return None
+        sx, sy = self._square_in_odom(odom)
+        heading = self.normal + self.target_position
+        return sx + self.target[0] * math.cos(heading), sy + self.target[0] * math.sin(heading)
+
+    def _goto_command(self, odom: tuple[float, float, float] | None) -> tuple[float, float] | None:
+        """Drive to the target's position by odometry: turn toward it, then drive straight.
+
+        None once there (or once odometry or the square's estimate is gone).
+        """
+        c = self.config
+        waypoint = self._waypoint(odom)
+        if waypoint is None:
+            return None
+        dx, dy = waypoint[0] - odom[0], waypoint[1] - odom[1]
+        if math.hypot(dx, dy) <= c.waypoint_tolerance_m:
+            self._waypoint_done = True
+            return None
+        error = math.remainder(math.atan2(dy, dx) - odom[2], 2 * math.pi)
+        max_turn = math.radians(c.servo_turn_rate_deg_s)
+        if abs(error) > math.radians(c.drive_alpha_deg):
+            return 0.0, _servo(c.alpha_gain * error, math.radians(c.min_turn_rate_deg_s),
+                               max_turn)
+        speed = _servo(c.distance_gain * math.hypot(dx, dy), c.min_speed_m_s, c.drive_speed_m_s)
+        return speed, _clip(c.alpha_gain * error, max_turn)
 
     def _start_search(self, t: float) -> None:
         self._phase = _Phase.SEARCH
@@ -315,7 +396,7 @@ class DriveReset:
             self._phase = _Phase.DRIVE
         if self._phase == _Phase.DRIVE and abs(error_d) <= c.aim * c.distance_tolerance_m:
             self._phase = _Phase.BEARING
-        max_turn = math.radians(c.turn_rate_deg_s)
+        max_turn = math.radians(c.servo_turn_rate_deg_s)
         if self._phase == _Phase.DRIVE:
             self._settled_t = None
             turn = _clip(c.alpha_gain * alpha, max_turn)
@@ -352,21 +433,57 @@ class DriveReset:
 
     # -- the square's estimate -------------------------------------------------------------
 
-    def _draw_target(self) -> tuple[float, float]:
-        """A start's (distance, alpha) from the distribution, within the limits set."""
+    def _draw_target(self) -> tuple[tuple[float, float], float]:
+        """A start's (distance, alpha) and position angle, within the limits set."""
         s, c = self.starts, self.config
         low, high = s.start_distance_m
         distance = float(self.rng.uniform(low, min(high, self._limit_m)))
         bound = math.radians(min(s.start_alpha_deg, c.view_alpha_deg))
-        return distance, float(self.rng.uniform(-bound, bound))
+        alpha = float(self.rng.uniform(-bound, bound))
+        position = math.radians(s.start_position_deg if c.position_deg is None
+                                else c.position_deg)
+        return (distance, alpha), float(self.rng.uniform(-position, position))
 
     def _describe_target(self) -> str:
         distance, alpha = self.target
         return f'({distance:.2f} m, {math.degrees(alpha):.1f} deg)'
 
+    def _square_in_odom(self, odom: tuple[float, float, float]) -> tuple[float, float]:
+        c, s = math.cos(odom[2]), math.sin(odom[2])
+        sx, sy = self._square
+        return odom[0] + c * sx - s * sy, odom[1] + s * sx + c * sy
+
+    def _locate(self, odom: tuple[float, float, float] | None) -> None:
+        """Take the wall's normal from the first sighting with odometry."""
+        if self.normal is None and odom is not None and self._square is not None \
+                and self._seen:
+            sx, sy = self._square_in_odom(odom)
+            self.normal = math.atan2(odom[1] - sy, odom[0] - sx)
+
+    def _learn_wall(self, odom: tuple[float, float, float] | None) -> None:
+        """A bump: the wall's line through the square is body_radius_m from the centre."""
+        if odom is None or self._square is None or self.normal is None:
+            return
+        sx, sy = self._square_in_odom(odom)
+        distance = math.hypot(odom[0] - sx, odom[1] - sy)
+        if distance <= self.config.body_radius_m:
+            return
+        toward = math.atan2(odom[1] - sy, odom[0] - sx)
+        spread = math.acos(self.config.body_radius_m / distance)
+        candidates = [n for n in (toward + spread, toward - spread) if all(
+            math.cos(n) * (qx - sx) + math.sin(n) * (qy - sy) > 0 for qx, qy in self._visited)]
+        if not candidates:
+            return
+        normal = min(candidates, key=lambda n: abs(math.remainder(n - self.normal,
+                                                                  2 * math.pi)))
+        self._bump_normals = self._bump_normals[-(_BUMP_NORMALS - 1):] + [normal]
+        self.normal = math.atan2(sum(math.sin(n) for n in self._bump_normals),
+                                 sum(math.cos(n) for n in self._bump_normals))
+
     def _see(self, alpha: float, distance: float) -> None:
         """Blend an observation into the estimate of where the square is."""
         ox, oy = distance * math.cos(alpha), distance * math.sin(alpha)
+        self._seen = True
         if self._square is None:
             self._square = (ox, oy)
             return

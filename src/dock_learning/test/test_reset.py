@@ -149,29 +149,43 @@ def test_noisy_late_observations_still_reach_starts() -> None:
 
 @pytest.mark.parametrize('preset, resets', [('vicinity', 60), ('wide', 40)])
 def test_reached_starts_cover_the_start_distribution(preset: str, resets: int) -> None:
-    """The reached starts' distance and bearing are uniform over the distribution's ranges.
+    """The reached starts' distance, bearing and position angle are uniform over the ranges.
 
-    Consecutive resets of one robot, each from where the last trial left it (docked).
+    Consecutive resets of one robot with odometry, each from where the last trial left it
+    (docked); the session's first trial ended in front of the square.
     """
     starts = START_PRESETS[preset]
     loop = make_loop(7)
-    loop.robot.reset(trial_end(loop.rng, Outcome.DOCKED))
+    loop.robot.reset(np.array([TASK.goal_distance_m, 0.0, math.pi]))
     reset = make_reset(7, preset)
     reached = []
     for _ in range(resets):
         status, _, _ = loop.run(reset, Outcome.DOCKED)
         assert status.done, status.failed
-        reached.append(loop.robot.state())
-        # The next trial: drive straight at the square until the goal distance.
         x, y, _ = loop.robot.pose
+        reached.append((*loop.robot.state(), math.atan2(y, x)))
+        # The next trial: drive straight at the square until the goal distance.
         distance = math.hypot(x, y)
         loop.robot.reset(np.array([x, y, math.atan2(-y, -x)]) * np.array(
             [TASK.goal_distance_m / distance, TASK.goal_distance_m / distance, 1.0]))
-    alpha, distance = np.array(reached).T
+    alpha, distance, position = np.array(reached).T
     low, high = starts.start_distance_m
-    bound = math.radians(starts.start_alpha_deg)
+    for values, bound in [(alpha, math.radians(starts.start_alpha_deg)),
+                          (position, math.radians(starts.start_position_deg))]:
+        assert stats.kstest(values, stats.uniform(-bound, 2 * bound).cdf).pvalue > 0.01
     assert stats.kstest(distance, stats.uniform(low, high - low).cdf).pvalue > 0.01
-    assert stats.kstest(alpha, stats.uniform(-bound, 2 * bound).cdf).pvalue > 0.01
+
+
+def test_without_odometry_the_position_angle_stays_where_the_trial_left_it() -> None:
+    """No odometry, no wall normal: backing off along the line of sight keeps the angle."""
+    loop = make_loop(9, odometry=False)
+    phi = math.radians(12.0)
+    loop.robot.reset(np.array([0.18 * math.cos(phi), 0.18 * math.sin(phi), math.pi + phi]))
+    reset = make_reset(9)
+    status, _, _ = loop.run(reset, Outcome.DOCKED)
+    assert status.done and reset.normal is None
+    x, y, _ = loop.robot.pose
+    assert math.degrees(math.atan2(y, x)) == pytest.approx(12.0, abs=4.0)
 
 
 def test_from_beyond_the_state_space_it_never_goes_farther() -> None:
@@ -327,3 +341,25 @@ def test_starts_beyond_the_margin_are_refused() -> None:
     with pytest.raises(ValueError, match='cannot be reached'):
         DriveReset(ResetConfig(), TASK, StartDistribution(start_distance_m=(2.9, 3.0)),
                    np.random.default_rng(0))
+
+
+def test_a_bump_corrects_the_wall_normal_taken_from_the_first_sighting() -> None:
+    """The first sighting 40 deg off the normal misleads the estimate; one bump corrects it."""
+    loop = make_loop(10)
+    phi = math.radians(40)
+    loop.robot.reset(np.array([0.5 * math.cos(phi), 0.5 * math.sin(phi), math.pi + phi]))
+    reset = make_reset(10)
+    status, _, _ = loop.run(reset, Outcome.TIMED_OUT)
+    assert status.done
+    assert math.degrees(reset.normal) == pytest.approx(40.0, abs=1.0)
+    # The next trial runs into the wall far off its normal (odometry is the world's pose).
+    phi = math.radians(55)
+    loop.robot.reset(np.array([0.5 * math.cos(phi), 0.5 * math.sin(phi), math.pi + phi]))
+    while not loop.robot.bumper:
+        loop.robot.drive(0.1, 0.0, TICK_S)
+    status, _, _ = loop.run(reset, Outcome.INTERRUPTED)
+    assert status.done, status.failed
+    assert math.degrees(reset.normal) == pytest.approx(0.0, abs=1.0)
+    x, y, _ = loop.robot.pose
+    assert abs(math.degrees(math.atan2(y, x))) <= START_PRESETS['vicinity'].start_position_deg \
+        + 3.0
