@@ -33,9 +33,11 @@ the wall's normal. The position angle is not observable from (alpha, distance). 
 the wall's normal is estimated: first as the direction from the square to the robot at the
 session's first sighting (a session starts with the robot in front of the square), then from
 every bump: a round body touching the wall puts its centre `body_radius_m` from the wall's
-line through the square, which leaves two candidate normals. A candidate that would put a
-place the robot has been (where each reset began) behind the wall is wrong; of two left, the
-one nearer the estimate so far is kept. The estimate is the mean of the last bumps' normals.
+line through the square, which leaves two candidate normals (from a bump while driving
+forward: a round body turning in place cannot bump a wall). A candidate is kept only if the
+robot was heading into that wall within `bump_incidence_deg` of square on (its bumper is at the
+front) and every place the robot has been (where each reset began) is in front of it; of two
+kept, the one nearer the estimate so far. The estimate is the mean of the last bumps' normals.
 Targets' position angles are measured from the estimate. Without odometry only distance and
 bearing are controlled, and backing off along the line of sight keeps the position angle where
 the trial left it.
@@ -113,6 +115,8 @@ class ResetConfig:
     """With odometry, the target's position is reached within this."""
     body_radius_m: float = ROBOT.body_radius_m
     """Radius of the round body: how far from the wall its centre is at a bump."""
+    bump_incidence_deg: float = 60.0
+    """A bump tells the wall's normal only if the robot was heading within this of square on."""
     bump_reverse_m: float = 0.15
     """After a bump, back off this far before the next attempt."""
     max_attempts: int = 3
@@ -125,7 +129,7 @@ class ResetConfig:
                      'distance_gain', 'alpha_gain', 'drive_alpha_deg', 'distance_tolerance_m',
                      'alpha_tolerance_deg', 'aim', 'min_speed_m_s', 'min_turn_rate_deg_s',
                      'smoothing', 'view_alpha_deg', 'attempt_timeout_s',
-                     'waypoint_tolerance_m', 'body_radius_m'):
+                     'waypoint_tolerance_m', 'body_radius_m', 'bump_incidence_deg'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be a positive number, got {value}')
@@ -255,7 +259,8 @@ class DriveReset:
             if visible:
                 self._see(float(obs[1]), float(obs[2]))
         self._locate(odom)
-        if self._visit_pending and odom is not None:
+        trial_end = self._visit_pending
+        if trial_end and odom is not None:
             self._visited.append((odom[0], odom[1]))
         self._visit_pending = False
         if hazard is not None:
@@ -263,7 +268,9 @@ class DriveReset:
                 return self._fail(f'unknown hazard {hazard!r} (known: {", ".join(HAZARDS)})')
             if hazard != 'bumper':
                 return self._fail(f'{hazard.replace("_", " ")} during the reset')
-            self._learn_wall(odom)
+            # Only driving forward bumps into a wall (the trial drove up to the first tick).
+            if trial_end or self._command[0] > 0:
+                self._learn_wall(odom)
             # Backing off is the answer to a bump already (a Roomba's bumper is at its front).
             if self._phase != _Phase.BACK_OFF:
                 return self._bumped(t)
@@ -470,8 +477,11 @@ class DriveReset:
             return
         toward = math.atan2(odom[1] - sy, odom[0] - sx)
         spread = math.acos(self.config.body_radius_m / distance)
-        candidates = [n for n in (toward + spread, toward - spread) if all(
-            math.cos(n) * (qx - sx) + math.sin(n) * (qy - sy) > 0 for qx, qy in self._visited)]
+        square_on = math.cos(math.radians(self.config.bump_incidence_deg))
+        candidates = [n for n in (toward + spread, toward - spread)
+                      if -math.cos(odom[2] - n) >= square_on and all(
+                          math.cos(n) * (qx - sx) + math.sin(n) * (qy - sy) > 0
+                          for qx, qy in self._visited)]
         if not candidates:
             return
         normal = min(candidates, key=lambda n: abs(math.remainder(n - self.normal,

@@ -164,10 +164,10 @@ def test_reached_starts_cover_the_start_distribution(preset: str, resets: int) -
         assert status.done, status.failed
         x, y, _ = loop.robot.pose
         reached.append((*loop.robot.state(), math.atan2(y, x)))
-        # The next trial: drive straight at the square until the goal distance.
-        distance = math.hypot(x, y)
-        loop.robot.reset(np.array([x, y, math.atan2(-y, -x)]) * np.array(
-            [TASK.goal_distance_m / distance, TASK.goal_distance_m / distance, 1.0]))
+        # The next trial: drive straight at the square until the goal distance or the wall.
+        loop.robot.reset(np.array([x, y, math.atan2(-y, -x)]))
+        while loop.robot.state()[1] > TASK.goal_distance_m and not loop.robot.bumper:
+            loop.robot.drive(0.1, 0.0, TICK_S)
     alpha, distance, position = np.array(reached).T
     low, high = starts.start_distance_m
     for values, bound in [(alpha, math.radians(starts.start_alpha_deg)),
