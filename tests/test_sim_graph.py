@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import math
 
+from dock_interfaces.msg import TrialEvent
+from dock_ros.qos import LATCHED_QOS, TRIAL_QOS
 from geometry_msgs.msg import Twist, Vector3
+from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image
+from std_msgs.msg import Bool
 
 from graph_harness import Graph
 from sim_helpers import latest_truth, start_with_square_on_the_left
@@ -72,3 +76,26 @@ def test_bad_commands_are_survived_and_the_robot_stops(graph: Graph) -> None:
     log = sim.log()
     assert 'not finite' in log and 'exceeds' in log
     assert log.count('not finite') == 1
+
+
+def test_reset_drive_keeps_the_robot_and_reports_odometry_and_the_bumper(graph: Graph) -> None:
+    """reset:=drive: odom and a latched hazard/bumper, reverse works, a trial end moves nothing."""
+    graph.start('dock_sim', 'sim_node', params={**SIM_PARAMS, 'reset': 'drive'})
+    graph.wait_for_topics(['sim/ground_truth', 'odom', 'hazard/bumper'])
+    bumper = graph.collect('hazard/bumper', Bool, 1, qos=LATCHED_QOS)[0]
+    assert bumper.data is False
+    odom = graph.collect('odom', Odometry, 1)[0]
+    assert (odom.header.frame_id, odom.child_frame_id) == ('odom', 'base_footprint')
+    before = latest_truth(graph)
+    cmd = graph.publisher('cmd_vel', Twist)
+    for _ in range(10):
+        cmd.publish(Twist(linear=Vector3(x=-0.1)))
+        graph.spin_for(0.1)
+    graph.spin_for(1.0)
+    backed = latest_truth(graph)
+    assert backed.distance > before.distance + 0.05
+    trial = graph.publisher('dock/trial', TrialEvent, qos=TRIAL_QOS)
+    trial.publish(TrialEvent(trial=1, outcome=TrialEvent.OUTCOME_DOCKED))
+    graph.spin_for(1.0)
+    after = latest_truth(graph)
+    assert (after.distance, after.alpha) == (backed.distance, backed.alpha)
