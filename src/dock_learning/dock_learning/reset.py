@@ -201,6 +201,7 @@ class DriveReset:
         self._waypoint_done = False
         self._seen = False
         self._visit_pending = False
+        self._first_sighting = False
         self.attempts = 0
         """Attempts begun by the current reset."""
         self._square: tuple[float, float] | None = None
@@ -236,8 +237,11 @@ class DriveReset:
         self._t, self._fresh_t = t, t
         self._command = _STOP
         if outcome in (Outcome.DOCKED, Outcome.MISSED):
-            # The trial ended on arriving at the goal distance, the square about ahead.
+            # The trial ended on arriving at the goal distance, the square about ahead: where
+            # it is now, so the trial's motion must not be applied to it.
             self._square = (self.task.goal_distance_m, 0.0)
+            self._odom = None
+        self._first_sighting = True
         self._new_attempt(t)
         self._start_back_off(self.config.reverse_m)
         self._visit_pending = True
@@ -494,7 +498,9 @@ class DriveReset:
         """Blend an observation into the estimate of where the square is."""
         ox, oy = distance * math.cos(alpha), distance * math.sin(alpha)
         self._seen = True
-        if self._square is None:
+        if self._square is None or self._first_sighting:
+            # A reset's first sighting replaces what was carried through the trial.
+            self._first_sighting = False
             self._square = (ox, oy)
             return
         w = self.config.smoothing
