@@ -26,6 +26,7 @@ MODULE_KEYS = {
     'websockets': 'python3-websockets',
     'mcap': 'mcap-ros2-support',
     'mcap_ros2': 'mcap-ros2-support',
+    'tf2_ros': 'tf2_ros_py',
 }
 """Third-party modules and the rosdep key that installs each (rosdep/python.yaml)."""
 
