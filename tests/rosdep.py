@@ -27,6 +27,11 @@ MODULE_KEYS = {
     'mcap': 'mcap-ros2-support',
     'mcap_ros2': 'mcap-ros2-support',
     'tf2_ros': 'tf2_ros_py',
+    'ruamel': 'python3-ruamel.yaml',
+    # zstd for MCAP chunks: the standard library's `compression.zstd` from Python 3.14, before
+    # it `backports.zstd`, which rosbags installs (it has no rosdep key of its own).
+    'backports': 'python3-rosbags-pip',
+    'compression': 'python3-rosbags-pip',
 }
 """Third-party modules and the rosdep key that installs each (rosdep/python.yaml)."""
 

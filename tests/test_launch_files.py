@@ -22,6 +22,8 @@ SHARE = find_package_share('dock_bringup')
 LAUNCH_FILES = sorted(p.name for p in (SHARE / 'launch').glob('*.launch.xml'))
 # Packages a full ROS install has and the PyPI wheels do not: their nodes are skipped here.
 FULL_INSTALL_ONLY = {'tf2_ros'}
+# The parameter files of this project's nodes (nav2_docking.yaml is Nav2's docking server's).
+NODE_PARAMETER_FILES = ('sim.yaml', 'robot.yaml')
 
 
 def test_each_graph_has_a_launch_file() -> None:
@@ -69,7 +71,7 @@ def test_camera_offset_defaults_are_the_robots() -> None:
 def _yaml_keys() -> dict[str, set[str]]:
     """Node name -> every parameter key the shipped parameter files give it."""
     keys: dict[str, set[str]] = collections.defaultdict(set)
-    for path in (SHARE / 'config').glob('*.yaml'):
+    for path in (SHARE / 'config' / name for name in NODE_PARAMETER_FILES):
         for section, body in yaml.safe_load(path.read_text()).items():
             assert section.startswith('/**/'), f'{path.name}: {section}'
             keys[section[len('/**/'):]] |= set(body['ros__parameters'])

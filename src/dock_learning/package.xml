@@ -21,7 +21,6 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
-  <test_depend>dock_sim</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -22,10 +22,12 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-ruamel.yaml</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
 
   <exec_depend>python3-rosbags-pip</exec_depend>
 
+  <test_depend>mcap-ros2-support</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-serial</test_depend>
 

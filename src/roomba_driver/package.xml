@@ -20,8 +20,6 @@
   <exec_depend>dock_task</exec_depend>
   <exec_depend>python3-serial</exec_depend>
 
-  <!-- The tests drive dock_sim's virtual Roomba; the robot needs no dock_sim. -->
-  <test_depend>dock_sim</test_depend>
   <test_depend>python3-numpy</test_depend>
   <test_depend>python3-pytest</test_depend>
 

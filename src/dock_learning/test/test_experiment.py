@@ -13,8 +13,8 @@ import sys
 import numpy as np
 import pytest
 
-from dock_learning.experiment import (evaluate, evaluate_agents, ExperimentConfig, main,
-                                      run_group, run_one, RunResult, summarize, trials_to)
+from dock_learning.experiment import (ExperimentConfig, main, run_group, run_one, RunResult,
+                                      summarize, trials_to)
 
 HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
@@ -154,23 +154,6 @@ def test_the_runner_gives_the_envs_reward_model_to_the_learners_that_take_it(
     run_one(plain, 'lspi_plus', 0)
     assert seen[0][1] is None and seen[0][2] is None
     assert result.trials == [0]
-
-
-def test_grouped_evaluation_keeps_each_agents_metrics_apart() -> None:
-    """Agents evaluated in one batch get their own success; a group of one is evaluate()."""
-    import dock_sim
-    from dock_sim.ceiling import toward_square
-
-    class Fixed:
-        def __init__(self, policy):
-            self.greedy_batch = policy
-
-    env = dock_sim.make_env()
-    toward = Fixed(toward_square)
-    left = Fixed(lambda obs: np.zeros(len(obs), dtype=np.int64))
-    (s_toward, _, steps), (s_left, _, _) = evaluate_agents(env, [toward, left], 200, [7], 100)
-    assert s_toward > 0.8 and s_left < 0.2 and 10 < steps < 30
-    assert evaluate_agents(env, [toward], 50, [3], 100)[0] == evaluate(env, toward, 50, 3, 100)
 
 
 def test_a_group_of_seeds_learns_as_each_seed_alone(toy_on_path) -> None:
