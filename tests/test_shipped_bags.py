@@ -5,6 +5,7 @@ from __future__ import annotations
 import collections
 import math
 import pathlib
+import shutil
 
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -53,3 +54,25 @@ def test_a_shipped_bag_reads_with_mcap_and_rosbags(bag: pathlib.Path) -> None:
     assert [q.durability for q in opened.topics['/dock/trial'].qos] == [
         QosDurability.TRANSIENT_LOCAL]
     assert 'compression_mode: message' not in (bag / 'metadata.yaml').read_text()
+
+
+def test_a_recorded_bag_cut_anywhere_is_read_up_to_the_cut(tmp_path: pathlib.Path) -> None:
+    """A recording cut at several offsets gives the messages before the cut, in order.
+
+    docking_trial is bag_record's output; each cut copy says what was lost.
+    """
+    whole = [(m.topic, m.time_ns, m.data) for m in open_bag(BAGS[0]).messages()]
+    data = (BAGS[0] / f'{BAGS[0].name}.mcap').read_bytes()
+    counts = []
+    for fraction in (0.2, 0.5, 0.8, 0.999):
+        cut = tmp_path / f'cut{fraction}'
+        shutil.copytree(BAGS[0], cut)
+        (cut / f'{BAGS[0].name}.mcap').write_bytes(data[:int(len(data) * fraction)])
+        opened = open_bag(cut)
+        assert opened.damage.startswith('rosbags cannot read it'), opened.damage
+        assert 'lost' in opened.damage or 'without its summary' in opened.damage, opened.damage
+        got = [(m.topic, m.time_ns, m.data) for m in opened.messages()]
+        assert got == whole[:len(got)]
+        counts.append(len(got))
+    assert counts == sorted(counts) and counts[0] < 0.5 * len(whole)
+    assert counts[-1] == len(whole)  # only the summary was cut off

@@ -249,7 +249,7 @@ def open_bag(path: str | pathlib.Path, store: Typestore | None = None) -> Bag:
         if len(files) != 1:
             raise BagError(f'cannot read {path}: {error}') from None
         return _salvage(files[0], store, f'rosbags cannot read it ({error}): read record by '
-                        'record', *_metadata(path))
+                        'record', *_metadata(path), damaged=True)
 
     def messages(wanted: list | None) -> Iterator[BagMessage]:
         with AnyReader([path], default_typestore=store) as reader:
@@ -397,7 +397,8 @@ class _Salvage:
 
 
 def _salvage(mcap: pathlib.Path, store: Typestore, note: str | None,
-             expected: int | None = None, listed: dict[str, TopicInfo] | None = None) -> Bag:
+             expected: int | None = None, listed: dict[str, TopicInfo] | None = None,
+             damaged: bool = False) -> Bag:
     """Read an MCAP file without rosbags' reader (see _Salvage); say what was lost."""
     try:
         found = _Salvage(mcap.read_bytes())
@@ -418,6 +419,9 @@ def _salvage(mcap: pathlib.Path, store: Typestore, note: str | None,
     messages = sorted(((t, known[c], d) for t, c, d in found.messages if c in known),
                       key=lambda m: m[0])
     said = [note] if note else []
+    if found.cut is None and damaged:
+        said.append(f'{mcap.name}: every message was read ({len(messages)}); only what '
+                    'follows them (the summary and index) was lost')
     if found.cut is not None:
         last = f', the last at {messages[-1][0] * 1e-9:.3f} s' if messages else ''
         rest = mcap.stat().st_size - found.whole_bytes
