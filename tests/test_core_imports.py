@@ -14,7 +14,7 @@ import pytest
 
 from graph_harness import ROOT
 
-PACKAGES = ('dock_sim', 'dock_perception', 'dock_learning', 'roomba_driver')
+PACKAGES = ('dock_sim', 'dock_perception', 'dock_learning', 'roomba_driver', 'dock_viz')
 
 
 def core_modules() -> list[str]:
