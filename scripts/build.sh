@@ -9,6 +9,10 @@ export PATH=$venv/bin:$PATH VIRTUAL_ENV=$venv
 export AMENT_PREFIX_PATH=$venv CMAKE_PREFIX_PATH=$venv
 echo 'setup: colcon build'
 # colcon warns that the venv has no local_setup files: true, and harmless for a wheel underlay.
-colcon --log-base log build --base-paths src --build-base build --install-base install \
+# With PYTHONDONTWRITEBYTECODE set (as in some shells and CI images) setuptools prints
+# 'byte-compiling is disabled, skipping' on stderr for every Python package, and colcon then
+# reports "N packages had stderr output" after a build that succeeded: build without it.
+env -u PYTHONDONTWRITEBYTECODE \
+  colcon --log-base log build --base-paths src --build-base build --install-base install \
   --metas colcon.meta --event-handlers console_cohesion- summary+ status- "$@" 2>&1 \
   | { grep -v "doesn't contain any 'local_setup" || true; }
