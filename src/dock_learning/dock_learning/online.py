@@ -51,6 +51,8 @@ class TrialConfig(Search, Control, TaskConfig):
     """After this many learning trials, run evaluation trials (0: never)."""
     eval_trials: int = 10
     """Greedy trials per evaluation."""
+    eval_first: bool = False
+    """Also evaluate before the first learning trial (a learning curve's 0-trial point)."""
 
     def __post_init__(self) -> None:
         TaskConfig.__post_init__(self)
@@ -266,9 +268,9 @@ class OnlineTrials:
 
     def _start(self, t: float, obs: np.ndarray) -> list[TrialEvent]:
         c = self.config
-        if self._evaluations_left == 0 and c.eval_every and self.learning_trials and (
-                self.learning_trials % c.eval_every == 0) and self.log and self.log[-1][
-                'learning']:
+        due = c.eval_every and (self.learning_trials % c.eval_every == 0 if self.learning_trials
+                                else c.eval_first and not self.log)
+        if self._evaluations_left == 0 and due and (not self.log or self.log[-1]['learning']):
             self._evaluations_left = c.eval_trials
         self._learning = self._evaluations_left == 0
         self.trial += 1

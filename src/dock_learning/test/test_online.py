@@ -129,6 +129,16 @@ def test_evaluation_trials_follow_every_few_learning_trials() -> None:
     assert trials.agent.trials == 3
 
 
+def test_eval_first_evaluates_the_untrained_agent_first() -> None:
+    """With eval_first the curve gets its 0-trial point: greedy trials before any learning."""
+    trials = OnlineTrials(agent(), TrialConfig(eval_every=2, eval_trials=2, eval_first=True))
+    t, learned = 0.0, []
+    for _ in range(7):
+        t, events = run_to_goal(trials, t + 1.0)
+        learned.append(events[-1].learning)
+    assert learned == [False, False, True, True, False, False, True]
+
+
 def test_checkpoint_survives_a_kill_mid_trial(tmp_path) -> None:
     """A learner killed mid-trial resumes from its folder with every sample it had taken."""
     first = OnlineTrials.resume(Checkpoint(tmp_path), agent('lspi'), CONFIG)
