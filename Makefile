@@ -22,7 +22,7 @@ test: setup
 	scripts/run_tests.sh
 
 demo: setup
-	scripts/run_demo.sh
+	scripts/run_demo.sh $(ARGS)
 
 bench: setup
 	scripts/run_bench.sh

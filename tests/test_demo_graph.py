@@ -3,25 +3,54 @@
 from __future__ import annotations
 
 import json
+import os
 import pathlib
 import subprocess
 import sys
+
+from PIL import Image
 
 from graph_harness import ROOT
 
 
 def test_demo_learns_to_dock_within_its_budget(tmp_path: pathlib.Path) -> None:
-    """sim, perception and learner processes reach 90% greedy success; results are written."""
+    """sim, perception and learner reach 90% greedy success; a run folder holds the results."""
     out = tmp_path / 'demo'
+    env = dict(os.environ, ROS_DOMAIN_ID='77')
     result = subprocess.run(
         [sys.executable, str(ROOT / 'scripts' / 'demo.py'), '--out', str(out),
          '--budget', '40', '--max-wall-s', '480'],
-        cwd=ROOT, capture_output=True, text=True, timeout=600)
+        cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-2000:]
+    assert 'ROS domain 77 (from ROS_DOMAIN_ID)' in result.stdout
     assert 'greedy success' in result.stdout
-    summary = json.loads((out / 'summary.json').read_text())
+    runs = [p for p in out.iterdir() if p.is_dir() and not p.is_symlink()]
+    assert len(runs) == 1 and (out / 'latest').resolve() == runs[0].resolve()
+    run = out / 'latest'
+    summary = json.loads((run / 'summary.json').read_text())
     assert summary['reached'] and summary['curve'][-1]['greedy_success'] >= 0.9
-    assert summary['learning_trials'] <= 40
+    assert summary['curve'][0]['learning_trials'] == 0, 'the before-learning evaluation'
+    assert summary['learning_trials'] <= 40 and summary['ros_domain_id'] == 77
     for name in ('curve.png', 'curve.csv', 'checkpoint/agent.npz', 'checkpoint/trials.json',
-                 'checkpoint/samples.jsonl', 'docking.gif', 'run/metadata.yaml'):
-        assert (out / name).stat().st_size > 0, name
+                 'checkpoint/samples.jsonl', 'run/metadata.yaml'):
+        assert (run / name).stat().st_size > 0, name
+    gif = run / 'docking.gif'
+    assert gif.stat().st_size < 2_000_000
+    with Image.open(gif) as image:
+        assert image.size == (640, 480) and image.n_frames >= 8
+
+
+def test_demo_keeps_earlier_runs(tmp_path: pathlib.Path) -> None:
+    """A second run's folder sits beside the first; latest moves to the newest."""
+    sys.path.insert(0, str(ROOT / 'scripts'))
+    try:
+        import demo  # noqa: PLC0415 (a script, importable for its helpers)
+    finally:
+        sys.path.pop(0)
+    first = demo.new_run_folder(tmp_path, 'lspi', 3)
+    (first / 'summary.json').write_text('{}')
+    second = demo.new_run_folder(tmp_path, 'lspi', 3)
+    assert first != second and (first / 'summary.json').exists()
+    assert (tmp_path / 'latest').resolve() == second.resolve()
+    assert demo.domain_id({'ROS_DOMAIN_ID': '12'}, 5) == (12, 'from ROS_DOMAIN_ID')
+    assert demo.domain_id({}, 5)[0] == 5

@@ -39,13 +39,13 @@ class FrameInfo(NamedTuple):
     goal_distance_m: float = 0.18
 
 
-def annotate(bgr: np.ndarray, info: FrameInfo, path: Sequence[Pose2D],
-             inset_px: int = 200) -> np.ndarray:
+def annotate(bgr: np.ndarray, info: FrameInfo, path: Sequence[Pose2D], inset_px: int = 200,
+             inset_title: str = 'from above') -> np.ndarray:
     """Return a copy of the frame with the overlay text and the top-down inset."""
     out = bgr.copy()
     height, width = out.shape[:2]
     band = out[:56]
-    band[:] = (band * 0.35).astype(np.uint8)
+    band[:] = (band * 0.15).astype(np.uint8)
     line1 = f'trial {info.trial}  step {info.step:2d}  action: {info.action}'
     line2 = (f'alpha {math.degrees(info.alpha_rad):+6.1f} deg   '
              f'distance {info.distance_m:4.2f} m')
@@ -57,17 +57,18 @@ def annotate(bgr: np.ndarray, info: FrameInfo, path: Sequence[Pose2D],
         org = ((width - w) // 2, height // 2 + h // 2)
         cv2.putText(out, info.outcome.upper(), org, _FONT, 1.4, (0, 0, 0), 7, cv2.LINE_AA)
         cv2.putText(out, info.outcome.upper(), org, _FONT, 1.4, color, 3, cv2.LINE_AA)
-    _inset(out, path, info.goal_distance_m, inset_px)
+    _inset(out, path, info.goal_distance_m, inset_px, inset_title)
     return out
 
 
-def _inset(out: np.ndarray, path: Sequence[Pose2D], goal_m: float, size: int) -> None:
+def _inset(out: np.ndarray, path: Sequence[Pose2D], goal_m: float, size: int,
+           title: str) -> None:
     height, width = out.shape[:2]
     x0, y0 = width - size - 8, height - size - 8
     panel = out[y0:y0 + size, x0:x0 + size]
     panel[:] = (panel * 0.25 + 40).astype(np.uint8)
     cv2.rectangle(out, (x0, y0), (x0 + size - 1, y0 + size - 1), _WHITE, 1)
-    cv2.putText(out, 'from above', (x0 + 6, y0 + 16), _FONT, 0.45, _WHITE, 1, cv2.LINE_AA)
+    cv2.putText(out, title, (x0 + 6, y0 + 16), _FONT, 0.45, _WHITE, 1, cv2.LINE_AA)
     if not path:
         return
     xs = np.array([p.x for p in path] + [0.0])
@@ -81,10 +82,10 @@ def _inset(out: np.ndarray, path: Sequence[Pose2D], goal_m: float, size: int) ->
         return (int(round(x0 + size / 2 + (x - cx) * scale)),
                 int(round(y0 + size / 2 - (y - cy) * scale)))
 
+    # The square as a dot: which way its wall faces is not known (dock_viz.topdown).
     square = px(0.0, 0.0)
     cv2.circle(out, square, max(2, int(round(goal_m * scale))), _ORANGE, 1, cv2.LINE_AA)
-    half = max(3, int(round(0.1 * scale)))
-    cv2.line(out, (square[0], square[1] - half), (square[0], square[1] + half), _ORANGE, 4)
+    cv2.circle(out, square, 4, _ORANGE, -1, cv2.LINE_AA)
     points = np.array([px(p.x, p.y) for p in path], np.int32).reshape(-1, 1, 2)
     cv2.polylines(out, [points], False, _GREEN, 2, cv2.LINE_AA)
     robot = path[-1]
