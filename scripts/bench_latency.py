@@ -10,6 +10,7 @@ perception, learning and two DDS hops. Prints a table, writes results/bench/late
 
 from __future__ import annotations
 
+import argparse
 import pathlib
 import sys
 import tempfile
@@ -28,6 +29,7 @@ DURATION_S = 40.0
 
 
 def main() -> int:
+    argparse.ArgumentParser(description=__doc__.split('\n\n')[0]).parse_args()  # --help
     exit_on_sigterm()
     domain = next_domain_id()
     env = graph_env(domain)

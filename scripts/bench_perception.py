@@ -13,6 +13,7 @@ results/bench/perception.json.
 
 from __future__ import annotations
 
+import argparse
 import math
 import time
 
@@ -215,6 +216,7 @@ def speed(frames: list[np.ndarray]) -> dict:
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.split('\n\n')[0]).parse_args()  # --help
     cv2.setNumThreads(1)
     runs = {'noise': accuracy(Scene(), seed=0),
             'noise_blur_distractors': accuracy(Scene(distractors=True, blur_sigma=1.0), seed=1)}

@@ -7,6 +7,8 @@ side by side in this run, so their ratio holds even when the machine is busy.
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 from benchlib import median_time, table, write
@@ -53,6 +55,7 @@ def frames_per_s(scene: Scene, frames: int = 200) -> float:
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.split('\n\n')[0]).parse_args()  # --help
     batch, single = batch_steps_per_s(), single_steps_per_s()
     noisy, busy = frames_per_s(Scene()), frames_per_s(Scene(distractors=True, blur_sigma=1.0))
     print(table('dock_sim speed (one core)', ['measure', 'value', 'target'], [

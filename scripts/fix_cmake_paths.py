@@ -8,6 +8,7 @@ until the paths name this interpreter's Python and numpy headers. Idempotent.
 
 from __future__ import annotations
 
+import argparse
 import pathlib
 import sys
 import sysconfig
@@ -37,6 +38,7 @@ def fix_tree(share: pathlib.Path) -> int:
 
 
 def main() -> int:
+    argparse.ArgumentParser(description=__doc__.split('\n\n')[0]).parse_args()  # --help
     share = pathlib.Path(sys.prefix) / 'share'
     if not share.is_dir():
         print(f'fix_cmake_paths: {share} does not exist; run it with the venv python',
