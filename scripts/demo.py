@@ -245,7 +245,7 @@ def write_curve(out: pathlib.Path, monitor: Monitor, args: argparse.Namespace) -
         writer = csv.writer(f)
         writer.writerow(['learning_trials', 'greedy_success'])
         writer.writerows(monitor.curve)
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, ax = plt.subplots(figsize=(7, 4.8))
     outcomes = monitor.learning_outcomes
     if outcomes:
         window = 5
@@ -269,7 +269,9 @@ def write_curve(out: pathlib.Path, monitor: Monitor, args: argparse.Namespace) -
     ax.set_ylabel('successful docking (%)')
     ax.set_title(f'make demo: {args.algorithm} learning online over DDS (seed {args.seed})',
                  fontsize=10)
-    ax.legend(loc='lower right', fontsize=8)
+    # Below the axes, so that it never covers a curve.
+    ax.legend(loc='upper center', bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=8,
+              frameon=False)
     fig.tight_layout()
     fig.savefig(out / 'curve.png', dpi=110)
     plt.close(fig)

@@ -8,6 +8,7 @@ import pathlib
 import subprocess
 import sys
 
+import pytest
 from PIL import Image
 
 from graph_harness import ROOT
@@ -54,3 +55,5 @@ def test_demo_keeps_earlier_runs(tmp_path: pathlib.Path) -> None:
     assert (tmp_path / 'latest').resolve() == second.resolve()
     assert demo.domain_id({'ROS_DOMAIN_ID': '12'}, 5) == (12, 'from ROS_DOMAIN_ID')
     assert demo.domain_id({}, 5)[0] == 5
+    with pytest.raises(SystemExit, match='ROS_DOMAIN_ID=.abc. is not a domain id'):
+        demo.domain_id({'ROS_DOMAIN_ID': 'abc'}, 5)

@@ -5,8 +5,8 @@ It subscribes the graph's topics and serves them with the `foxglove-sdk` package
 robot on any install, without ROS on the viewing side. Channels:
 
 - `/camera/image`, `/dock/debug_image` (foxglove.CompressedImage, JPEG): camera/image_raw and
-  perception's image with the detection drawn, at most `image_rate_hz`, encoded only while a
-  client is subscribed;
+  perception's image with the detection drawn, at most `image_rate_hz`, subscribed on the graph
+  only while a client watches them;
 - `/dock/observation`, `/sim/ground_truth` (JSON): visible, alpha in degrees, distance in metres;
 - `/cmd_vel` (JSON): forward speed and turn rate in degrees per second;
 - `/dock/trial` (JSON): trial, outcome by name, steps, return, learning, reason;
@@ -104,9 +104,7 @@ class FoxgloveNode(Node):
         self._in_trial = False
         self._label = ''
 
-        for topic in self._images:
-            self.create_subscription(Image, topic, lambda m, t=topic: self._on_image(t, m),
-                                     SENSOR_SUB_QOS)
+        self._image_subscriptions: dict[str, Any] = {}
         self.create_subscription(DockObservation, 'dock/observation', self._on_observation, 10)
         self.create_subscription(DockObservation, 'sim/ground_truth', self._on_ground_truth, 10)
         if p['stamped']:
@@ -188,7 +186,20 @@ class FoxgloveNode(Node):
             self._in_trial = False
             self._label = f'trial {msg.trial} ({kind}): {outcome}'
 
+    def _sync_image_subscriptions(self) -> None:
+        # Images are taken from the graph only while a client watches them: a 640x480 frame
+        # costs a deserialisation here, and perception draws its debug image only when it has
+        # a subscriber.
+        for topic, channel in self._images.items():
+            watched = channel.has_sinks()
+            if watched and topic not in self._image_subscriptions:
+                self._image_subscriptions[topic] = self.create_subscription(
+                    Image, topic, lambda m, t=topic: self._on_image(t, m), SENSOR_SUB_QOS)
+            elif not watched and topic in self._image_subscriptions:
+                self.destroy_subscription(self._image_subscriptions.pop(topic))
+
     def _on_scene_timer(self) -> None:
+        self._sync_image_subscriptions()
         if not self._scene.has_sinks():
             return
         self._scene.log(scene_update(self._now_ns(), self._perceived.path,
