@@ -23,7 +23,7 @@ test: setup
 	scripts/run_stock_tests.sh -q
 
 demo: setup
-	scripts/run_demo.sh
+	scripts/run_demo.sh $(ARGS)
 
 bench: setup
 	scripts/run_bench.sh
