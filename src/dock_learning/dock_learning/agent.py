@@ -31,6 +31,11 @@ class Agent:
     accepts_reward_model: ClassVar[bool] = False
     """Whether the constructor takes the task's reward function (reward_model=)."""
 
+    @classmethod
+    def takes_reward_model(cls, config: Any) -> bool:
+        """Whether a learner of this class with this configuration is given the reward function."""
+        return cls.accepts_reward_model
+
     def __init__(self, config: Any, low: np.ndarray, high: np.ndarray, n_actions: int,
                  rng: np.random.Generator) -> None:
         self.config = config

@@ -19,10 +19,15 @@ from dock_learning.tabular import (DynaQ, DynaQConfig, DynaQPS, DynaQPSConfig, D
 __all__ = ['ALGORITHMS', 'PAPER_ALGORITHMS', 'load_agent', 'make_agent', 'make_config']
 
 ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
-    # Learns the dynamics only; the task's reward function comes from the env when it has one.
-    'lspi_plus': (ModelLspiPlus, ModelLspiPlusConfig()),
+    # The paper's information: learns the rewards and the dynamics (never given the reward
+    # function), acting on a bootstrap resample's model until the outcomes are known.
+    'lspi_plus': (ModelLspiPlus, ModelLspiPlusConfig(known_rewards=False, bootstrap=True)),
+    # Knows the task: plans with the env's declared reward function, learns the dynamics only.
+    'lspi_plus_known_task': (ModelLspiPlus, ModelLspiPlusConfig()),
+    # Indicators of Table IV's bins (alpha = 0 an edge) and of the square's side per distance
+    # band; ridge 1 (a pseudo-sample) lets the coarse level speak where the bins have no data.
     # Less random exploration than the paper's 0.4: random turns make the robot drift off.
-    'lspi': (Lspi, LspiConfig(epsilon=0.1, late_trials=50)),
+    'lspi': (Lspi, LspiConfig(basis='bin_levels', ridge=1.0, epsilon=0.2, late_trials=50)),
     'q_learning': (QLearning, QLearningConfig()),
     'dyna_q': (DynaQ, DynaQConfig()),
     'dyna_q_ps': (DynaQPS, DynaQPSConfig()),
@@ -33,7 +38,7 @@ ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
     'lspi_plus_literal': (LspiPlus, LspiPlusConfig(epsilon=0.1)),
     # The learned local model learning the outcomes too (the previous lspi_plus).
     'lspi_plus_learned': (ModelLspiPlus, ModelLspiPlusConfig(
-        neighbours=4, dynamics='mean', known_rewards=False, bootstrap=True,
+        neighbours=4, dynamics='mean', known_rewards=False, bootstrap=True, noise_samples=0,
         dense_trials=20, late_trials=None)),
 }
 """name -> (agent class, default configuration)."""
@@ -68,13 +73,13 @@ def make_agent(name: str, low: np.ndarray, high: np.ndarray, n_actions: int,
     """A fresh learner called name for the state box [low, high] and n_actions actions.
 
     reward_model, the task's reward function (next states -> reward, terminated), goes to
-    the learners that can use it (`accepts_reward_model`); the others learn the rewards.
+    the learners that use it (`takes_reward_model`); the others learn the rewards.
     """
     config = make_config(name, **overrides)
     if n_actions < 2:
         raise ConfigError(f'a learner needs at least 2 actions, got {n_actions}')
     cls = ALGORITHMS[name][0]
-    extra = {'reward_model': reward_model} if cls.accepts_reward_model else {}
+    extra = {'reward_model': reward_model} if cls.takes_reward_model(config) else {}
     agent = cls(config, low, high, n_actions, rng, **extra)
     agent.algorithm = name
     return agent

@@ -16,13 +16,13 @@ from typing import Protocol
 
 import numpy as np
 
-from dock_task.grids import Grid
+from dock_task.grids import BinGrid, Grid, GridError
 
 from dock_learning.errors import ConfigError
 
 __all__ = [
-    'BASES', 'Basis', 'GaussianRBF', 'Grid', 'PaperPolynomial', 'Polynomial', 'Tabular',
-    'TileCoding', 'make_basis',
+    'BASES', 'Basis', 'BinLevels', 'GaussianRBF', 'Grid', 'PaperPolynomial', 'Polynomial',
+    'Tabular', 'TileCoding', 'make_basis',
 ]
 
 
@@ -116,11 +116,25 @@ class TileCoding:
 
 
 class Tabular:
-    """One indicator per cell of a grid: LSPI on these is exact tabular policy iteration."""
+    """One indicator per cell of a grid: LSPI on these is exact tabular policy iteration.
 
-    def __init__(self, low: np.ndarray, high: np.ndarray,
-                 points: tuple[int, ...] = (17, 16)) -> None:
-        self.grid = Grid(low, high, points)
+    reading is one of dock_task.grids': 'nearest' (each state to the nearest of `cells` sample
+    points per dimension) or 'bins' (`cells` equal bins per dimension, edges on the multiples
+    of the spacing). The defaults are Table IV's 10 deg x 0.2 m on the dock's box: 17 x 16
+    points, or 16 x 15 bins with alpha = 0 an edge; another box gets a grid of the same shape.
+    """
+
+    CELLS = {'nearest': (17, 16), 'bins': (16, 15)}
+
+    def __init__(self, low: np.ndarray, high: np.ndarray, reading: str = 'nearest',
+                 cells: tuple[int, ...] | None = None) -> None:
+        if reading not in self.CELLS:
+            raise ConfigError(f'unknown grid reading {reading!r}; known: {sorted(self.CELLS)}')
+        cells = self.CELLS[reading] if cells is None else tuple(cells)
+        try:
+            self.grid = (BinGrid if reading == 'bins' else Grid)(low, high, cells)
+        except GridError as e:
+            raise ConfigError(f'tabular basis: {e}') from e
         self.n_features = self.grid.n_cells
 
     def __call__(self, states: np.ndarray) -> np.ndarray:
@@ -130,12 +144,42 @@ class Tabular:
         return out
 
 
+class BinLevels:
+    """Indicators of equal bins at several resolutions, summed: coarse levels generalise.
+
+    Each level is a BinGrid of the given bins per dimension over the box; an even count on a
+    box symmetric about alpha = 0 (as the dock's) makes 0 an edge of every level, so no
+    feature mixes a square on the left with one on the right. The finest level resolves what
+    the data resolve; a cell no sample visited gets the value of the coarser bins around it.
+    The default levels on the dock's box: Table IV's bins (10 deg x 0.2 m) and the side the
+    square is on (alpha < 0 or > 0) per 0.2 m of distance.
+    """
+
+    def __init__(self, low: np.ndarray, high: np.ndarray,
+                 levels: tuple[tuple[int, ...], ...] = ((16, 15), (2, 15))) -> None:
+        try:
+            self.grids = [BinGrid(low, high, tuple(level)) for level in levels]
+        except GridError as e:
+            raise ConfigError(f'bin_levels basis: {e}') from e
+        self.offsets = np.cumsum([0] + [g.n_cells for g in self.grids])
+        self.n_features = int(self.offsets[-1])
+
+    def __call__(self, states: np.ndarray) -> np.ndarray:
+        states = np.atleast_2d(states)
+        out = np.zeros((len(states), self.n_features))
+        rows = np.arange(len(states))
+        for grid, offset in zip(self.grids, self.offsets):
+            out[rows, offset + grid.index(states)] = 1.0
+        return out
+
+
 BASES = {
     'paper': PaperPolynomial,
     'poly': Polynomial,
     'rbf': GaussianRBF,
     'tiles': TileCoding,
     'tabular': Tabular,
+    'bin_levels': BinLevels,
 }
 
 

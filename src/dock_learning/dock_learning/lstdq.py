@@ -84,7 +84,21 @@ class LspiResult:
 def lspi(psi: np.ndarray, actions: np.ndarray, rewards: np.ndarray, psi_next: np.ndarray,
          absorbing: np.ndarray, n_actions: int, gamma: float, w0: np.ndarray, tol: float,
          max_iterations: int, ridge: float, weights: np.ndarray | None = None) -> LspiResult:
-    """Policy iteration (Lagoudakis & Parr 2003): LSTDQ, then greedy improvement, repeated."""
+    """Policy iteration (Lagoudakis & Parr 2003): LSTDQ, then greedy improvement, repeated.
+
+    A state feature that is zero in every psi and psi_next (a cell no sample touched, with
+    indicator features) has a zero row and column in G, so its weights solve ridge * w = 0:
+    they are left out of the solves and returned as zero, which changes nothing but the cost.
+    """
+    used = np.flatnonzero((psi != 0).any(axis=0) | (psi_next != 0).any(axis=0))
+    if used.size < psi.shape[1]:
+        k = psi.shape[1]
+        w0 = np.asarray(w0).reshape(n_actions, k)[:, used].ravel()
+        result = lspi(psi[:, used], actions, rewards, psi_next[:, used], absorbing, n_actions,
+                      gamma, w0, tol, max_iterations, ridge, weights)
+        w = np.zeros((n_actions, k))
+        w[:, used] = result.w.reshape(n_actions, used.size)
+        return LspiResult(w.ravel(), result.iterations, result.converged)
     w = w0
     n_features = psi.shape[1]
     # Only phi(s', pi(s')) changes with the policy: the rest of Eqs. 7-8 is computed once.

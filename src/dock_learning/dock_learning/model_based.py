@@ -9,11 +9,13 @@ model built from all experience, but builds the model so that it generalises:
 - Dynamics: a relocatable local model (the effect of an action varies smoothly over the state
   space): the next state of any state x under action a is x plus the displacement of an affine
   fit (or the mean) to the `neighbours` real transitions with action a that started closest.
+- Noise: each node's successors are the fitted step plus the fit's residuals at the nearest
+  neighbours, so the actuation noise is planned for.
 - Outcomes: with the task's reward function (`reward_model`, next states -> reward and
-  termination, which dock_sim declares from Table IV), the predicted step is judged by it,
-  where it first ends the trial; the successors are the fitted step plus the fit's residuals
-  at the nearest neighbours, so the actuation noise is planned for. Without it, a predicted
-  next state gets the reward and termination of the real transition that landed closest.
+  termination, which dock_sim declares from Table IV; only `lspi_plus_known_task` is given
+  it), the predicted step is judged by it, where it first ends the trial. Without it (the
+  paper's information: `lspi_plus`), a predicted landing gets the reward and termination of
+  the real transition that landed closest, found on the way as a real trial would end.
 - Solution: the model's Bellman equations on a fine grid with multilinear interpolation
   between grid points, an averager (Gordon 1995), so value iteration converges; warm-started
   from the previous solution, it needs few sweeps after each trial.
@@ -35,8 +37,8 @@ from dock_learning.agent import Agent
 from dock_learning.errors import ConfigError
 from dock_learning.lspi_agents import SampleStore
 
-__all__ = ['ModelLspiPlus', 'ModelLspiPlusConfig', 'RewardModel', 'interpolation_weights',
-           'local_linear_steps', 'multilinear']
+__all__ = ['LandingMap', 'ModelLspiPlus', 'ModelLspiPlusConfig', 'RewardModel',
+           'interpolation_weights', 'local_linear_steps', 'multilinear']
 
 RewardModel = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 """The task's reward function: next states (n, d) -> (reward (n,), terminated (n,))."""
@@ -74,11 +76,14 @@ class ModelLspiPlusConfig:
     known_rewards: bool = True
     """Use the task's reward function when the env declares one (else learned outcomes)."""
     event_substeps: int = 20
-    """Points along a predicted step at which the reward function looks for the trial's end."""
+    """Points along a predicted step at which the end of the trial is looked for."""
     noise_samples: int = 12
-    """Successors per node and action with the known rewards: the fit's nearest residuals."""
+    """Successors per node and action: the fitted step plus its nearest residuals (0: none)."""
     linear_ridge: float = 0.1
     """Ridge of the local affine fit, relative to the neighbours' spread (shrinks to the mean)."""
+    outcome_raster: tuple[int, ...] = (161, 151)
+    """With learned outcomes: points per dimension of the raster on which the nearest real
+    landing is looked up (1 deg x 0.02 m on the dock's box)."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.gamma < 1:
@@ -92,8 +97,9 @@ class ModelLspiPlusConfig:
             raise ConfigError(f'dynamics must be local_linear or mean, got {self.dynamics!r}')
         if self.event_substeps < 1 or self.linear_ridge < 0:
             raise ConfigError('event_substeps must be >= 1 and linear_ridge >= 0')
-        if min(self.grid_points) < 2:
-            raise ConfigError(f'grid_points must be >= 2 each, got {self.grid_points}')
+        if min(self.grid_points) < 2 or min(self.outcome_raster) < 2:
+            raise ConfigError(f'grid_points and outcome_raster must be >= 2 each, got '
+                              f'{self.grid_points} and {self.outcome_raster}')
 
 
 def interpolation_weights(shape: tuple[int, ...], u: np.ndarray
@@ -157,11 +163,41 @@ def local_linear_steps(u: np.ndarray, step: np.ndarray, nodes: np.ndarray, k: in
     return mean + (offset[:, None, :] @ slope)[:, 0], residual
 
 
+class LandingMap:
+    """The outcome (reward, termination) of the real landing nearest to any point.
+
+    The nearest landing is found once for every point of a regular raster over the unit box
+    (a k-d tree query each); a point is then judged by its nearest raster point, an array
+    lookup, so the planner can judge hundreds of thousands of predicted landings cheaply.
+    """
+
+    def __init__(self, landings: np.ndarray, rewards: np.ndarray, absorbing: np.ndarray,
+                 shape: tuple[int, ...]) -> None:
+        axes = [np.linspace(0.0, 1.0, p) for p in shape]
+        raster = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing='ij')], axis=1)
+        # Real endings lie just outside the box when the robot left it: clip them onto it.
+        _, nearest = cKDTree(np.clip(landings, 0.0, 1.0)).query(raster)
+        self.shape = np.array(shape)
+        self.strides = np.array([int(np.prod(shape[j + 1:])) for j in range(len(shape))])
+        self.reward, self.end = rewards[nearest], absorbing[nearest]
+
+    def __call__(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(reward, terminated) of the nearest real landing to each point (n, d), in the box."""
+        i = np.rint(np.clip(points, 0.0, 1.0) * (self.shape - 1)).astype(np.int64)
+        flat = i @ self.strides
+        return self.reward[flat], self.end[flat]
+
+
 class ModelLspiPlus(Agent):
     """Learn the local model from every transition; re-solve it after trials."""
 
     algorithm = 'lspi_plus'
     accepts_reward_model = True
+
+    @classmethod
+    def takes_reward_model(cls, config: ModelLspiPlusConfig) -> bool:
+        """Only a configuration that plans with the known rewards is given the function."""
+        return config.known_rewards
 
     def __init__(self, config: ModelLspiPlusConfig, low, high, n_actions, rng,
                  reward_model: RewardModel | None = None) -> None:
@@ -207,11 +243,11 @@ class ModelLspiPlus(Agent):
 
         Each node has a few equally likely successors, shapes (nodes, successors, d) and
         (nodes, successors). rows selects (with repetition) the transitions the model is built
-        from; all by default. With the task's reward function, the successors are the fitted
-        step plus the fit's residuals at the nearest `noise_samples` neighbours (the
-        actuation noise as observed), and the outcome is where the reward function says the
-        step first ends the trial; without it, one successor, whose outcome is that of the
-        real transition that landed nearest.
+        from; all by default. The successors are the fitted step plus the fit's residuals at
+        the nearest `noise_samples` neighbours (the actuation noise as observed; 0: the fitted
+        step alone). The outcome is where the reward function says the step first ends the
+        trial or, without it, that of the real landing nearest to where the step first comes
+        near a real ending (landing_outcomes).
         """
         s = self.samples
         c = self.config
@@ -219,7 +255,7 @@ class ModelLspiPlus(Agent):
         u, u_next = self.scale(s.view('s')[rows]), self.scale(s.view('s_next')[rows])
         a, absorbing, r = s.view('a')[rows], s.view('absorbing')[rows], s.view('r')[rows]
         known = self.reward_model is not None
-        landings = None if known else cKDTree(u_next)
+        landings = None if known else LandingMap(u_next, r, absorbing, c.outcome_raster)
         nexts, rewards, ends = [], [], []
         for action in range(self.n_actions):
             # Displacements of full steps: a transition cut short by the end of the trial
@@ -232,17 +268,14 @@ class ModelLspiPlus(Agent):
             else:
                 step = np.zeros_like(self.nodes)
                 residual = np.zeros((len(self.nodes), 1, self.low.size))
+            if c.noise_samples:
+                step = step[:, None, :] + residual[:, :c.noise_samples]
+            else:
+                step = step[:, None, :]
             if known:
-                if c.noise_samples:
-                    step = step[:, None, :] + residual[:, :c.noise_samples]
-                else:
-                    step = step[:, None, :]
                 predicted, reward, end = self.events(step)
             else:
-                predicted = self.nodes + step
-                _, nearest = landings.query(predicted)
-                predicted, reward, end = predicted[:, None], r[nearest, None], absorbing[
-                    nearest, None]
+                predicted, reward, end = self.landing_outcomes(step, landings)
             nexts.append(predicted)
             rewards.append(reward)
             ends.append(end)
@@ -290,6 +323,34 @@ class ModelLspiPlus(Agent):
             flat[hit] = walk[rows, first]
             reward[hit] = r_walk[rows, first]
         return flat.reshape(n, k, d), reward.reshape(n, k), terminated.reshape(n, k)
+
+    def landing_outcomes(self, step: np.ndarray, landings: 'LandingMap'
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The learned outcomes of each node's predicted steps (nodes, successors, d).
+
+        A landing gets the reward and termination of the real transition that landed nearest
+        to it. A real trial ends where the robot first reaches a terminal state, so a step
+        whose end is judged terminal is walked at event_substeps points and judged at the
+        first one judged terminal, as events() does with the reward function.
+        """
+        m = self.config.event_substeps
+        n, k, d = step.shape
+        points = (self.nodes[:, None, :] + step).reshape(-1, d)
+        reward, end = landings(points)
+        hit = np.flatnonzero(end)
+        if hit.size and m > 1:
+            t = np.arange(1, m + 1) / m
+            start = np.repeat(self.nodes, k, axis=0)[hit]
+            walk = start[:, None, :] + t[None, :, None] * (points[hit] - start)[:, None, :]
+            r_walk, end_walk = landings(walk.reshape(-1, d))
+            r_walk, end_walk = r_walk.reshape(-1, m), end_walk.reshape(-1, m)
+            first = end_walk.argmax(axis=1)
+            rows = np.arange(hit.size)
+            points = points.copy()
+            points[hit] = walk[rows, first]
+            reward = reward.copy()
+            reward[hit] = r_walk[rows, first]
+        return points.reshape(n, k, d), reward.reshape(n, k), end.reshape(n, k)
 
     def judge(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The reward function at scaled points (n, d): (reward, terminated) as arrays."""

@@ -124,8 +124,31 @@ def test_load_agent_takes_the_reward_function_again(tmp_path) -> None:
     def rewards(next_obs):
         return -np.ones(len(next_obs)), np.zeros(len(next_obs), dtype=bool)
 
-    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), rewards,
-                       grid_points=(5, 5))
+    agent = make_agent('lspi_plus_known_task', LOW, HIGH, 2, np.random.default_rng(0),
+                       rewards, grid_points=(5, 5))
     agent.save(tmp_path / 'a.npz')
     assert load_agent(tmp_path / 'a.npz').reward_model is None
     assert load_agent(tmp_path / 'a.npz', rewards).reward_model is rewards
+
+
+def test_only_the_known_task_variant_is_given_the_reward_function() -> None:
+    """Only lspi_plus_known_task, a name of its own, plans with an offered reward function.
+
+    lspi_plus learns the rewards, as the paper's model does, even when the env declares them.
+    """
+    def rewards(next_obs):
+        return -np.ones(len(next_obs)), np.zeros(len(next_obs), dtype=bool)
+
+    assert {'lspi_plus', 'lspi_plus_known_task'} <= set(ALGORITHMS)
+    learned = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), rewards,
+                         grid_points=(5, 5))
+    known = make_agent('lspi_plus_known_task', LOW, HIGH, 2, np.random.default_rng(0),
+                       rewards, grid_points=(5, 5))
+    assert learned.reward_model is None and not learned.config.known_rewards
+    assert known.reward_model is rewards
+    # The configuration decides: lspi_plus overridden to known rewards is given it.
+    assert make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), rewards,
+                      known_rewards=True, grid_points=(5, 5)).reward_model is rewards
+    cls = ALGORITHMS['lspi_plus'][0]
+    assert cls.takes_reward_model(ALGORITHMS['lspi_plus_known_task'][1])
+    assert not cls.takes_reward_model(ALGORITHMS['lspi_plus'][1])

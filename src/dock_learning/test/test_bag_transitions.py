@@ -83,13 +83,13 @@ def test_transitions_are_recovered_exactly(tmp_path: pathlib.Path) -> None:
             action, reward, terminated, truncated)
 
 
-@pytest.mark.parametrize('algorithm, margin', [('lspi_plus', 0.8), ('lspi', 0.15)])
+@pytest.mark.parametrize('algorithm, margin', [('lspi_plus_known_task', 0.8), ('lspi', 0.15)])
 def test_learning_offline_from_a_bag_docks_in_dock_sim(tmp_path: pathlib.Path, algorithm: str,
                                                        margin: float) -> None:
     """A learner taught only a bag's transitions docks far more often than random turning.
 
-    LSPI+ plans on a model of the recorded dynamics (0.94 measured); model-free LSPI with its
-    default basis learns much less from the same 40 trials (0.24 measured, docs/results.md).
+    LSPI+ knowing the task plans on a model of the recorded dynamics (0.94 measured); model-free
+    LSPI learns much less from the same 40 trials.
     """
     record_runs(tmp_path / 'bag', trials=40, seed=1)
     agent, count = learn_from_bag(tmp_path / 'bag', algorithm, seed=0)

@@ -127,7 +127,7 @@ def test_installed_executable_runs(tmp_path) -> None:
 
 def test_the_runner_gives_the_envs_reward_model_to_the_learners_that_take_it(
         toy_on_path, monkeypatch) -> None:
-    """lspi_plus on an env that declares its reward function gets it; lspi does not."""
+    """lspi_plus_known_task on an env that declares its reward function gets it; lspi not."""
     import toy_env
     from dock_learning import experiment
     seen = []
@@ -141,9 +141,10 @@ def test_the_runner_gives_the_envs_reward_model_to_the_learners_that_take_it(
     monkeypatch.setattr(experiment, 'make_agent', spy)
     toy_env.CALLS.clear()
     config = ExperimentConfig(env='toy_env:make_env', env_kwargs=(('rewards', True),),
-                              algorithms=('lspi_plus', 'lspi'), trials=3, eval_trials=5,
-                              params=(('lspi_plus', 'grid_points', (11, 11)),))
-    result = run_one(config, 'lspi_plus', 0)
+                              algorithms=('lspi_plus_known_task', 'lspi'), trials=3,
+                              eval_trials=5,
+                              params=(('lspi_plus_known_task', 'grid_points', (11, 11)),))
+    result = run_one(config, 'lspi_plus_known_task', 0)
     run_one(config, 'lspi', 0)
     assert seen[0][1] is toy_env.reward_model and seen[0][2] is toy_env.reward_model
     assert seen[1][0] == 'lspi' and seen[1][1] is toy_env.reward_model
@@ -151,7 +152,7 @@ def test_the_runner_gives_the_envs_reward_model_to_the_learners_that_take_it(
     # Without the declaration the same learner falls back to learning the outcomes.
     plain = dataclasses.replace(config, env_kwargs=())
     seen.clear()
-    run_one(plain, 'lspi_plus', 0)
+    run_one(plain, 'lspi_plus_known_task', 0)
     assert seen[0][1] is None and seen[0][2] is None
     assert result.trials == [0]
 

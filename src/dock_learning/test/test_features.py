@@ -37,7 +37,8 @@ def test_paper_polynomial_is_eq3() -> None:
 
 @pytest.mark.parametrize('name, options, k', [
     ('poly', {}, 15), ('poly', {'degree': 2}, 6), ('rbf', {}, 64), ('tiles', {}, 8 * 63),
-    ('tabular', {}, 272), ('paper', {'order': 2}, 3),
+    ('tabular', {}, 272), ('tabular', {'reading': 'bins'}, 240), ('paper', {'order': 2}, 3),
+    ('bin_levels', {}, 240 + 30),
 ])
 def test_bases_have_the_documented_size(name: str, options: dict, k: int) -> None:
     """Feature counts per action: monomials, centres + 1, tilings x tiles, grid cells."""
@@ -72,3 +73,33 @@ def test_index_one_is_index_for_a_single_state() -> None:
     states = np.concatenate([rng.uniform(LOW - 0.5, HIGH + 0.5, (500, 2)), grid.centres(),
                              grid.centres() + grid.step / 2])
     assert [grid.index_one(s) for s in states] == grid.index(states).tolist()
+
+
+def test_tabular_bins_have_alpha_zero_as_an_edge() -> None:
+    """The bin reading: bearings just either side of 0 are in different cells.
+
+    Each cell holds the 10 deg from one multiple of 10 to the next, and 0.2 m of distance.
+    """
+    basis = make_basis('tabular', LOW, HIGH, reading='bins')
+    cell = lambda deg, d: int(np.argmax(basis(np.array([[math.radians(deg), d]]))))  # noqa
+    assert cell(-0.1, 1.0) != cell(0.1, 1.0)
+    assert cell(0.1, 1.0) == cell(9.9, 1.0) != cell(10.1, 1.0)
+    assert cell(0.1, 1.01) == cell(0.1, 1.19) != cell(0.1, 1.21)
+
+
+def test_bin_levels_add_the_side_of_the_square_per_distance_band() -> None:
+    """One bin of each level is active; the coarse level is shared by every bin on one side."""
+    basis = make_basis('bin_levels', LOW, HIGH)
+    psi = basis(np.radians([[3.0, 0.0], [37.0, 0.0], [-3.0, 0.0]]) + [0.0, 1.1])
+    assert (psi.sum(axis=1) == 2).all()
+    fine, side = psi[:, :240], psi[:, 240:]
+    assert (fine[0] != fine[1]).any() and (side[0] == side[1]).all()
+    assert (side[0] != side[2]).any()
+
+
+def test_bad_grid_options_are_refused() -> None:
+    """An unknown reading or an empty level is a configuration error naming it."""
+    with pytest.raises(ConfigError, match="unknown grid reading 'centres'"):
+        make_basis('tabular', LOW, HIGH, reading='centres')
+    with pytest.raises(ConfigError, match='bin_levels basis'):
+        make_basis('bin_levels', LOW, HIGH, levels=((16, 0),))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from dock_learning.algorithms import make_agent
 from dock_learning.lstdq import block_features, greedy_actions, lspi, lstdq, solve
 
 N_STATES, GAMMA = 5, 0.9
@@ -90,3 +91,75 @@ def test_singular_system_gives_finite_weights() -> None:
         assert w[0] == pytest.approx(2.0, rel=1e-3)
         assert np.abs(w[1:]).max() == 0.0
 
+
+
+def tabular_policy_iteration(cells: np.ndarray, actions: np.ndarray, rewards: np.ndarray,
+                             next_cells: np.ndarray, absorbing: np.ndarray, n_cells: int,
+                             gamma: float) -> np.ndarray:
+    """Policy iteration on the count model of the samples, written out independently.
+
+    Per visited pair: P(s' | s, a) = C / n and R = u / n; an unvisited pair's Q is 0 (what
+    zero weights give), ties go to the lowest action; evaluation solves the Bellman equations
+    of the pairs exactly, improvement is greedy, until the policy no longer changes.
+    """
+    n = np.zeros((n_cells, 2))
+    u = np.zeros((n_cells, 2))
+    C = np.zeros((n_cells, 2, n_cells))
+    for s, a, r, s2, end in zip(cells, actions, rewards, next_cells, absorbing):
+        n[s, a] += 1
+        u[s, a] += r
+        if not end:
+            C[s, a, s2] += 1
+    seen = n > 0
+    pairs = np.argwhere(seen)
+    q = np.zeros((n_cells, 2))
+    policy = np.zeros(n_cells, dtype=np.int64)
+    for _ in range(100):
+        A = np.eye(len(pairs))
+        b = np.array([u[s, a] / n[s, a] for s, a in pairs])
+        index = {(s, a): i for i, (s, a) in enumerate(pairs)}
+        for i, (s, a) in enumerate(pairs):
+            for s2 in np.flatnonzero(C[s, a]):
+                j = index.get((s2, policy[s2]))
+                if j is not None:
+                    A[i, j] -= gamma * C[s, a, s2] / n[s, a]
+        q = np.zeros((n_cells, 2))
+        q[tuple(pairs.T)] = np.linalg.solve(A, b)
+        improved = np.argmax(q, axis=1)
+        if (improved == policy).all():
+            break
+        policy = improved
+    return q
+
+
+def test_lspi_with_indicator_features_is_tabular_policy_iteration() -> None:
+    """Indicators of the bins as LSPI's basis: the weights are Q* of the samples' count model.
+
+    Random transitions on a 4 x 3 bin grid, some terminal; LSPI's greedy policy and Q on every
+    visited pair equal those of policy iteration on the counts.
+    """
+    rng = np.random.default_rng(5)
+    low, high = np.array([-1.0, 0.0]), np.array([1.0, 3.0])
+    agent = make_agent('lspi', low, high, 2, np.random.default_rng(0), basis='tabular',
+                       basis_options=(('reading', 'bins'), ('cells', (4, 3))), ridge=1e-9,
+                       max_iterations=100, tol=1e-9, dense_trials=0, update_interval=10 ** 6)
+    grid = agent.basis.grid
+    for _ in range(120):
+        s = rng.uniform(low, high)
+        a = int(rng.integers(2))
+        s2 = np.clip(s + rng.normal([0.4 * a - 0.2, -0.3], 0.3), low, high)
+        end = bool(s2[1] < 0.5 or rng.random() < 0.05)
+        r = (10.0 if s2[0] > 0 else -5.0) if end else float(rng.normal(-1.0, 0.5))
+        agent.observe(s, a, r, s2, end)
+    agent.improve()
+    smp = agent.samples
+    q = tabular_policy_iteration(grid.index(smp.view('s')), smp.view('a'), smp.view('r'),
+                                 grid.index(smp.view('s_next')), smp.view('absorbing'),
+                                 grid.n_cells, agent.config.gamma)
+    q_lspi = agent.q_values(grid.centres())
+    seen = np.zeros_like(q, dtype=bool)
+    seen[grid.index(smp.view('s')), smp.view('a')] = True
+    assert seen.sum() > 12, 'the samples must visit most pairs for the test to mean something'
+    np.testing.assert_allclose(q_lspi[seen], q[seen], atol=1e-6)
+    assert (q_lspi[~seen] == 0).all()
+    np.testing.assert_array_equal(agent.greedy_batch(grid.centres()), np.argmax(q, axis=1))

@@ -7,7 +7,7 @@ import pytest
 
 from dock_learning.algorithms import make_agent
 from dock_learning.errors import ConfigError
-from dock_learning.model_based import local_linear_steps, multilinear
+from dock_learning.model_based import LandingMap, local_linear_steps, multilinear
 
 LOW, HIGH = np.array([0.0, 0.0]), np.array([1.0, 1.0])
 
@@ -25,7 +25,7 @@ def test_multilinear_is_exact_on_bilinear_functions() -> None:
 def test_model_relocates_displacements_and_copies_landing_outcomes() -> None:
     """Nodes move by their nearest transitions' mean step; outcomes are the nearest landing's."""
     agent = make_agent('lspi_plus_learned', LOW, HIGH, 2, np.random.default_rng(0),
-                       neighbours=2, grid_points=(3, 3), dense_trials=0)
+                       neighbours=2, grid_points=(3, 3), dense_trials=0, event_substeps=1)
     agent.observe(np.array([0.5, 0.5]), 0, -1.0, np.array([0.5, 0.4]), False)
     agent.observe(np.array([0.5, 0.9]), 0, -1.0, np.array([0.5, 0.7]), False)
     agent.observe(np.array([0.5, 0.2]), 1, 10.0, np.array([0.5, 0.0]), True)
@@ -122,7 +122,8 @@ def test_the_known_reward_model_plans_docking_it_never_saw() -> None:
     apart.
     """
     rng = np.random.default_rng(0)
-    known = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), corridor_rewards,
+    known = make_agent('lspi_plus_known_task', LOW, HIGH, 2, np.random.default_rng(0),
+                       corridor_rewards,
                        grid_points=(21, 21), tol=1e-6)
     learned = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0),
                          grid_points=(21, 21), tol=1e-6)
@@ -149,8 +150,8 @@ def test_a_step_that_arrives_part_way_is_judged_where_it_arrives() -> None:
 
     From (0.5, 0.2) by (+0.3, -0.2) it arrives half-way, at x = 0.65: a miss there.
     """
-    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), corridor_rewards,
-                       grid_points=(11, 11), event_substeps=20)
+    agent = make_agent('lspi_plus_known_task', LOW, HIGH, 2, np.random.default_rng(0),
+                       corridor_rewards, grid_points=(11, 11), event_substeps=20)
     node = np.flatnonzero(np.all(np.isclose(agent.nodes, [0.5, 0.2]), axis=1))[0]
     step = np.zeros((len(agent.nodes), 1, 2))
     step[:, 0] = [0.3, -0.2]
@@ -184,8 +185,8 @@ def test_local_linear_steps_recover_an_affine_field_and_the_noise() -> None:
 def test_the_bootstrap_acting_model_is_used_only_when_learning_the_outcomes() -> None:
     """bootstrap=None: a resampled acting model without the reward function, none with it."""
     for reward_model, separate in ((None, True), (corridor_rewards, False)):
-        agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), reward_model,
-                           grid_points=(5, 5))
+        agent = make_agent('lspi_plus_known_task', LOW, HIGH, 2, np.random.default_rng(0),
+                           reward_model, grid_points=(5, 5))
         for i in range(6):
             s = np.array([0.2 + 0.1 * i, 0.8])
             agent.observe(s, i % 2, -1.0, s + [0.1 * (i % 2) - 0.05, -0.1], False)
@@ -201,3 +202,44 @@ def test_interpolate_one_is_interpolate_for_a_single_state() -> None:
     states = np.random.default_rng(2).uniform([-1.5, -0.5], [1.5, 3.5], (200, 2))
     np.testing.assert_allclose(np.array([agent.interpolate_one(q, s) for s in states]),
                                agent.interpolate(q, states), atol=1e-12)
+
+
+def test_the_landing_map_is_the_nearest_real_landing() -> None:
+    """At its raster points the map gives exactly the nearest landing's outcome."""
+    rng = np.random.default_rng(2)
+    landings = rng.random((40, 2))
+    rewards = rng.normal(size=40)
+    ends = rng.random(40) < 0.5
+    landing_map = LandingMap(landings, rewards, ends, (21, 11))
+    points = np.stack(np.meshgrid(np.linspace(0, 1, 21), np.linspace(0, 1, 11),
+                                  indexing='ij'), axis=-1).reshape(-1, 2)
+    nearest = np.argmin(np.linalg.norm(points[:, None] - landings[None], axis=2), axis=1)
+    reward, end = landing_map(points + rng.uniform(-0.02, 0.02, points.shape))
+    np.testing.assert_array_equal(reward, rewards[nearest])
+    np.testing.assert_array_equal(end, ends[nearest])
+
+
+def test_learned_outcomes_judge_a_step_where_it_first_meets_a_real_ending() -> None:
+    """Learned outcomes: a step is judged where it first meets a real ending, not at its end.
+
+    Without the reward function the step is walked like a real one, to the first point whose
+    nearest real landing ended a trial.
+    """
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0),
+                       grid_points=(11, 11), event_substeps=20)
+    agent.observe(np.array([0.5, 0.9]), 0, -1.0, np.array([0.5, 0.8]), False)
+    agent.observe(np.array([0.2, 0.3]), 0, 10.0, np.array([0.2, 0.1]), True)
+    agent.observe(np.array([0.8, 0.3]), 0, -5.0, np.array([0.8, 0.1]), True)
+    s = agent.samples
+    landings = LandingMap(s.view('s_next'), s.view('r'), s.view('absorbing'), (101, 101))
+    node = np.flatnonzero(np.all(np.isclose(agent.nodes, [0.1, 0.6]), axis=1))[0]
+    step = np.zeros((len(agent.nodes), 1, 2))
+    step[:, 0] = [0.8, -0.6]  # ends at (0.9, 0.0), nearest the -5 ending
+    landing, reward, end = agent.landing_outcomes(step, landings)
+    # On the way it first comes nearest the +10 ending (at about a fifth of the step).
+    assert end[node, 0] and reward[node, 0] == 10.0
+    assert 0.2 < landing[node, 0][0] < 0.35
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0),
+                       grid_points=(11, 11), event_substeps=1)
+    _, reward, end = agent.landing_outcomes(step, landings)
+    assert end[node, 0] and reward[node, 0] == -5.0  # judged where the step ends
