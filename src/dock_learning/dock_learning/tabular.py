@@ -1,8 +1,15 @@
-"""The paper's tabular baselines on its grid: Q-learning, Dyna-Q, Dyna-Q+PS, Dyna-Q+PS+DE.
+"""The paper's tabular baselines on Table IV's grid: Q-learning, Dyna-Q, Dyna-Q+PS, +PS+DE.
 
-The grid is Table IV's (alpha every 10 deg, distance every 0.2 m; see features.Grid). The
-model of the Dyna learners is Sutton & Barto's (Section 8.2, 8.4): for each state-action pair
-the last observed reward, next cell and whether the trial terminated there.
+The grid (dock_task.grids) is Table IV's "sampled every 10 degrees / 0.2 m" read as bins with
+edges on the multiples (0 an edge) by default, or as the nearest sample point (`grid=
+'nearest'`). In a stochastic world seen through coarse cells, one pair (cell, action) leads to
+many next cells; the model of the Dyna learners therefore keeps outcome counts (Sutton & Barto,
+Section 8.5, "expected updates"; Moore & Atkeson's prioritized sweeping): for each pair the
+visits n, the summed reward, the transitions that terminated, and a count per next cell. A
+planning update replaces Q(s, a) by the model's expected target, the mean over every observed
+outcome of r + gamma max Q(s'). The real transition is a Q-learning step of size
+`learning_rate` in all four learners; Dyna-Q plans on pairs drawn uniformly, Dyna-Q+PS on the
+pairs of largest expected change, Dyna-Q+PS+DE acts on Q plus the bonus of Eq. 2.
 """
 
 from __future__ import annotations
@@ -11,13 +18,14 @@ import dataclasses
 
 import numpy as np
 
+from dock_task.grids import BinGrid, Grid, GRID_READINGS
+
 from dock_learning.agent import Agent
 from dock_learning.errors import ConfigError
-from dock_learning.features import Grid
 
 __all__ = [
     'DynaQ', 'DynaQConfig', 'DynaQPS', 'DynaQPSConfig', 'DynaQPSDE', 'DynaQPSDEConfig',
-    'QLearning', 'QLearningConfig',
+    'QLearning', 'QLearningConfig', 'make_cells',
 ]
 
 
@@ -29,10 +37,12 @@ class QLearningConfig:
     """Discount per decision (the paper's 0.9)."""
     epsilon: float = 0.4
     """Probability of a uniformly random action while learning (the paper's 0.4)."""
-    learning_rate: float = 0.5
-    """Step size of the temporal-difference update."""
-    grid_points: tuple[int, ...] = (17, 16)
-    """Sample points per state dimension: (17, 16) is Table IV's 10 deg x 0.2 m grid."""
+    learning_rate: float = 0.2
+    """Step size of the real transition's temporal-difference update (all four learners)."""
+    grid: str = 'bins'
+    """Reading of Table IV's sampling: 'bins' (edges on the multiples) or 'nearest' point."""
+    grid_cells: tuple[int, ...] = (16, 15)
+    """Bins per state dimension ('nearest': one point more): (16, 15) is 10 deg x 0.2 m."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.gamma <= 1:
@@ -41,6 +51,10 @@ class QLearningConfig:
             raise ConfigError(f'epsilon must be in [0, 1], got {self.epsilon}')
         if not 0 < self.learning_rate <= 1:
             raise ConfigError(f'learning_rate must be in (0, 1], got {self.learning_rate}')
+        if self.grid not in GRID_READINGS:
+            raise ConfigError(f'grid must be one of {GRID_READINGS}, got {self.grid!r}')
+        if min(self.grid_cells, default=0) < 1:
+            raise ConfigError(f'grid_cells must be >= 1 each, got {self.grid_cells}')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -48,7 +62,7 @@ class DynaQConfig(QLearningConfig):
     """Hyperparameters of Dyna-Q."""
 
     planning_steps: int = 10
-    """Simulated updates from the model after every real step."""
+    """Expected updates from the model after every real step."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,7 +70,7 @@ class DynaQPSConfig(DynaQConfig):
     """Hyperparameters of Dyna-Q with prioritized sweeping."""
 
     theta: float = 1e-3
-    """Priority threshold: pairs whose |TD error| is at most this are not queued."""
+    """Priority threshold: pairs whose expected change is at most this are not queued."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,6 +81,16 @@ class DynaQPSDEConfig(DynaQPSConfig):
     """epsilon of Eq. 2: the bonus is bonus * sqrt(m(s,a) / n(s,a))."""
 
 
+def make_cells(reading: str, low: np.ndarray, high: np.ndarray,
+               cells: tuple[int, ...]) -> BinGrid | Grid:
+    """The grid of a reading with `cells` intervals per dimension over [low, high]."""
+    if len(cells) != np.asarray(low).size:
+        raise ConfigError(f'grid_cells {cells} must have one entry per state dimension')
+    if reading == 'bins':
+        return BinGrid(low, high, cells)
+    return Grid(low, high, tuple(c + 1 for c in cells))
+
+
 class QLearning(Agent):
     """Watkins' Q-learning on the grid."""
 
@@ -75,7 +99,7 @@ class QLearning(Agent):
     def __init__(self, config: QLearningConfig, low: np.ndarray, high: np.ndarray,
                  n_actions: int, rng: np.random.Generator) -> None:
         super().__init__(config, low, high, n_actions, rng)
-        self.grid = Grid(self.low, self.high, config.grid_points)
+        self.grid = make_cells(config.grid, self.low, self.high, config.grid_cells)
         self.q = np.zeros((self.grid.n_cells, n_actions))
 
     def q_values(self, states: np.ndarray) -> np.ndarray:
@@ -96,7 +120,7 @@ class QLearning(Agent):
 
     def update(self, cell: int, action: int, reward: float, next_cell: int,
                terminated: bool) -> None:
-        """One TD step of Q(s, a) toward the target."""
+        """One TD step of Q(s, a) toward the sample's target."""
         target = self.target(reward, next_cell, terminated)
         self.q[cell, action] += self.config.learning_rate * (target - self.q[cell, action])
 
@@ -111,54 +135,116 @@ class QLearning(Agent):
 
 
 class DynaQ(QLearning):
-    """Dyna-Q (Sutton & Barto, Section 8.2): Q-learning plus uniform planning from the model."""
+    """Dyna-Q (Sutton & Barto, Section 8.2) with a model of outcome counts.
+
+    After the real step's TD update, `planning_steps` pairs drawn uniformly from those seen
+    get the model's expected update.
+    """
 
     algorithm = 'dyna_q'
 
     def __init__(self, config: DynaQConfig, low, high, n_actions, rng) -> None:
         super().__init__(config, low, high, n_actions, rng)
-        shape = (self.grid.n_cells, n_actions)
-        self.model_seen = np.zeros(shape, dtype=bool)
-        self.model_reward = np.zeros(shape)
-        self.model_next = np.zeros(shape, dtype=np.int64)
-        self.model_terminated = np.zeros(shape, dtype=bool)
+        self.visits = np.zeros((self.grid.n_cells, n_actions), dtype=np.int64)
+        self.reset_model_lists()
+
+    def reset_model_lists(self) -> None:
+        """Plain-Python mirrors for the planning loops (numpy's per-element cost dominates)."""
+        pairs = self.grid.n_cells * self.n_actions
+        self.n_list = self.visits.ravel().tolist()
+        self.reward_sums = [0.0] * pairs
+        # Next-cell counts of each flat pair, {next cell: count}.
+        self.successors: list[dict[int, int]] = [{} for _ in range(pairs)]
+        # (pair, next cell) in order of first observation: saved, it restores the dicts'
+        # order, so sums over them, and a loaded agent, repeat the original bit for bit.
+        self.edges: list[tuple[int, int]] = []
+        self.seen: list[int] = []
+        self.v = self.q.max(axis=1).tolist()
+
+    def set_q(self, cell: int, action: int, value: float) -> float:
+        """Q(s, a) <- value; return how much max_a Q(s, a) changed."""
+        self.q[cell, action] = value
+        old, new = self.v[cell], max(self.q[cell].tolist())
+        self.v[cell] = new
+        return new - old
+
+    def update(self, cell: int, action: int, reward: float, next_cell: int,
+               terminated: bool) -> float:
+        """The TD step of QLearning.update; return the change of V(s)."""
+        target = reward if terminated else reward + self.config.gamma * self.v[next_cell]
+        q = float(self.q[cell, action])
+        return self.set_q(cell, action, q + self.config.learning_rate * (target - q))
 
     def remember(self, cell: int, action: int, reward: float, next_cell: int,
                  terminated: bool) -> None:
-        """Model(s, a) <- (r, s', terminated), the last observation (deterministic model)."""
-        self.model_seen[cell, action] = True
-        self.model_reward[cell, action] = reward
-        self.model_next[cell, action] = next_cell
-        self.model_terminated[cell, action] = terminated
+        """Count the outcome: n(s, a), the summed reward and the next cell (none if terminal)."""
+        flat = cell * self.n_actions + action
+        if self.n_list[flat] == 0:
+            self.seen.append(flat)
+        self.n_list[flat] += 1
+        self.visits[cell, action] += 1
+        self.reward_sums[flat] += reward
+        if not terminated:
+            counts = self.successors[flat]
+            if next_cell not in counts:
+                counts[next_cell] = 0
+                self.edges.append((flat, next_cell))
+            counts[next_cell] += 1
 
-    def model_update(self, cell: int, action: int) -> None:
-        """The TD step of Q(s, a) with the model's transition."""
-        self.update(cell, action, self.model_reward[cell, action],
-                    int(self.model_next[cell, action]), bool(self.model_terminated[cell, action]))
+    def expected_target(self, cell: int, action: int) -> float:
+        """The model's mean of r + gamma max Q(s') over every outcome seen from (s, a)."""
+        flat = cell * self.n_actions + action
+        v = self.v
+        future = 0.0
+        for nxt, count in self.successors[flat].items():
+            future += count * v[nxt]
+        return (self.reward_sums[flat] + self.config.gamma * future) / self.n_list[flat]
+
+    def model_update(self, cell: int, action: int) -> float:
+        """The expected update Q(s, a) <- the model's expected target; the change of V(s)."""
+        return self.set_q(cell, action, self.expected_target(cell, action))
 
     def learn(self, obs, action, reward, next_obs, terminated, truncated) -> None:
         cell, next_cell = self.cell(obs), self.cell(next_obs)
-        self.update(cell, action, reward, next_cell, terminated)
         self.remember(cell, action, reward, next_cell, terminated)
-        seen = np.flatnonzero(self.model_seen)
-        for flat in self.rng.choice(seen, size=self.config.planning_steps):
-            self.model_update(*divmod(int(flat), self.n_actions))
+        self.plan(cell, action, self.update(cell, action, reward, next_cell, terminated))
+
+    def plan(self, cell: int, action: int, delta: float) -> None:
+        """planning_steps expected updates of pairs drawn uniformly from those seen.
+
+        (cell, action) is the pair just learned from and delta the change of V(cell) it made.
+        """
+        seen = self.seen
+        for i in self.rng.integers(len(seen), size=self.config.planning_steps).tolist():
+            self.model_update(*divmod(seen[i], self.n_actions))
 
     def state_arrays(self) -> dict[str, np.ndarray]:
-        return {'q': self.q, 'model_seen': self.model_seen, 'model_reward': self.model_reward,
-                'model_next': self.model_next, 'model_terminated': self.model_terminated}
+        edges = np.array([(f, n, self.successors[f][n]) for f, n in self.edges],
+                         dtype=np.int64).reshape(-1, 3)
+        return {'q': self.q, 'visits': self.visits, 'reward_sum': np.array(self.reward_sums),
+                'successor_counts': edges, 'seen': np.array(self.seen, dtype=np.int64)}
 
     def set_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        for name, value in arrays.items():
-            setattr(self, name, value.copy())
+        self.q = arrays['q'].copy()
+        self.visits = arrays['visits'].copy()
+        self.reset_model_lists()
+        self.reward_sums = arrays['reward_sum'].tolist()
+        for flat, nxt, count in arrays['successor_counts'].tolist():
+            self.successors[flat][nxt] = count
+            self.edges.append((flat, nxt))
+        self.seen = arrays['seen'].tolist()
 
 
 class DynaQPS(DynaQ):
-    """Prioritized sweeping (Sutton & Barto, Section 8.4) with the Dyna-Q model.
+    """Prioritized sweeping (Moore & Atkeson 1993; Sutton & Barto, Section 8.4), count model.
 
-    The queue is an array of priorities over state-action pairs (0 = not queued): a pop takes
-    the largest, and queueing a pair already queued keeps the larger priority, as the book's
-    "insert S, A into PQueue with priority P" does.
+    The real step is the same TD update as Dyna-Q's; then the pair is queued by how much its
+    expected update would change it, and the `planning_steps` pairs of largest priority get
+    their expected update. When an update changes V(s) = max_a Q(s, a) by delta, each
+    predecessor (a pair with an observed non-terminal transition into s) is queued with
+    priority gamma p(s | pair) |delta|, how much that change moves its expected target. The
+    queue is an array of priorities over pairs (0 = not queued); queueing a queued pair keeps
+    the larger priority.
     """
 
     algorithm = 'dyna_q_ps'
@@ -166,61 +252,52 @@ class DynaQPS(DynaQ):
     def __init__(self, config: DynaQPSConfig, low, high, n_actions, rng) -> None:
         super().__init__(config, low, high, n_actions, rng)
         self.priority = np.zeros((self.grid.n_cells, n_actions))
-        self._predecessors: dict[int, set[int]] | None = None
-
-    def predecessors(self, cell: int) -> list[int]:
-        """Flat pairs whose model leads to cell and does not terminate, ascending.
-
-        The same pairs as a scan of the model would find, kept as an index rebuilt from the
-        model arrays when needed (after a load) and updated by remember().
-        """
-        if self._predecessors is None:
-            self._predecessors = {}
-            for flat in np.flatnonzero(self.model_seen & ~self.model_terminated):
-                self._predecessors.setdefault(int(self.model_next.flat[flat]), set()).add(
-                    int(flat))
-        return sorted(self._predecessors.get(cell, ()))
+        self.predecessor_sets: list[dict[int, None]] = [{} for _ in range(self.grid.n_cells)]
 
     def remember(self, cell: int, action: int, reward: float, next_cell: int,
                  terminated: bool) -> None:
-        index = self._predecessors
-        if index is not None:
-            flat = cell * self.n_actions + action
-            if self.model_seen[cell, action] and not self.model_terminated[cell, action]:
-                index[int(self.model_next[cell, action])].discard(flat)
-            if not terminated:
-                index.setdefault(next_cell, set()).add(flat)
+        if not terminated:
+            self.predecessor_sets[next_cell][cell * self.n_actions + action] = None
         super().remember(cell, action, reward, next_cell, terminated)
 
-    def set_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        super().set_state_arrays(arrays)
-        self._predecessors = None
+    def predecessors(self, cell: int) -> list[int]:
+        """Flat pairs with an observed non-terminal transition into cell, ascending."""
+        return sorted(self.predecessor_sets[cell])
 
-    def push(self, cell: int, action: int, reward: float, next_cell: int,
-             terminated: bool) -> None:
-        """Queue (s, a) if |r + gamma max Q(s') - Q(s, a)| exceeds theta."""
-        p = abs(self.target(reward, next_cell, terminated) - self.q[cell, action])
-        if p > self.config.theta:
-            self.priority[cell, action] = max(self.priority[cell, action], p)
+    def queue(self, flat: int, p: float) -> None:
+        """Queue flat pair with priority p if p exceeds theta and its current priority."""
+        if p > self.config.theta and p > self.priority.flat[flat]:
+            self.priority.flat[flat] = p
 
-    def learn(self, obs, action, reward, next_obs, terminated, truncated) -> None:
-        cell, next_cell = self.cell(obs), self.cell(next_obs)
-        self.remember(cell, action, reward, next_cell, terminated)
-        self.push(cell, action, reward, next_cell, terminated)
+    def push_predecessors(self, cell: int, delta: float) -> None:
+        """Queue the pairs leading into cell after V(cell) changed by delta."""
+        if delta == 0.0:
+            return
+        scale = self.config.gamma * abs(delta)
+        for pred in self.predecessor_sets[cell]:
+            self.queue(pred, scale * self.successors[pred][cell] / self.n_list[pred])
+
+    def plan(self, cell: int, action: int, delta: float) -> None:
+        self.push_predecessors(cell, delta)
+        self.queue(cell * self.n_actions + action,
+                   abs(self.expected_target(cell, action) - float(self.q[cell, action])))
         for _ in range(self.config.planning_steps):
             flat = int(self.priority.argmax())
             if self.priority.flat[flat] <= 0:
                 break
             self.priority.flat[flat] = 0.0
             s, a = divmod(flat, self.n_actions)
-            self.model_update(s, a)
-            # Predecessors: pairs the model predicts lead to s (and do not end there).
-            for pred in self.predecessors(s):
-                ps, pa = divmod(pred, self.n_actions)
-                self.push(ps, pa, self.model_reward[ps, pa], s, False)
+            self.push_predecessors(s, self.model_update(s, a))
 
     def state_arrays(self) -> dict[str, np.ndarray]:
         return {**super().state_arrays(), 'priority': self.priority}
+
+    def set_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
+        super().set_state_arrays(arrays)
+        self.priority = arrays['priority'].copy()
+        self.predecessor_sets = [{} for _ in range(self.grid.n_cells)]
+        for flat, nxt in self.edges:
+            self.predecessor_sets[nxt][flat] = None
 
 
 class DynaQPSDE(DynaQPS):
@@ -235,7 +312,6 @@ class DynaQPSDE(DynaQPS):
 
     def __init__(self, config: DynaQPSDEConfig, low, high, n_actions, rng) -> None:
         super().__init__(config, low, high, n_actions, rng)
-        self.tries = np.zeros((self.grid.n_cells, n_actions), dtype=np.int64)
         self.first_tried = np.full((self.grid.n_cells, n_actions), -1, dtype=np.int64)
         self.first_visit = np.full(self.grid.n_cells, -1, dtype=np.int64)
 
@@ -244,7 +320,7 @@ class DynaQPSDE(DynaQPS):
         start = self.first_visit[cell] if self.first_visit[cell] >= 0 else self.steps
         first = np.where(self.first_tried[cell] >= 0, self.first_tried[cell], start)
         m = self.steps - first
-        n = np.maximum(self.tries[cell], 1)
+        n = np.maximum(self.visits[cell], 1)
         return self.config.bonus * np.sqrt(m / n)
 
     def exploration_scores(self, obs: np.ndarray) -> np.ndarray:
@@ -264,9 +340,13 @@ class DynaQPSDE(DynaQPS):
             self.first_tried[cell, action] = self.steps - 1
         if self.first_visit[cell] < 0:
             self.first_visit[cell] = self.steps - 1
-        self.tries[cell, action] += 1
         super().learn(obs, action, reward, next_obs, terminated, truncated)
 
     def state_arrays(self) -> dict[str, np.ndarray]:
-        return {**super().state_arrays(), 'tries': self.tries, 'first_tried': self.first_tried,
+        return {**super().state_arrays(), 'first_tried': self.first_tried,
                 'first_visit': self.first_visit}
+
+    def set_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
+        super().set_state_arrays(arrays)
+        self.first_tried = arrays['first_tried'].copy()
+        self.first_visit = arrays['first_visit'].copy()
