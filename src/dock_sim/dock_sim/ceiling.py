@@ -6,6 +6,12 @@ its actuation noise sampled `noise_samples` times per state and action), the val
 points is interpolated bilinearly, and the greedy policy of the result is an oracle controller.
 Its success rate, measured in the simulator from the start distribution, is the ceiling that
 learners are measured against: a learner cannot do better than the best policy there is.
+
+A tabular learner can do no better than the best policy constant on its grid's cells:
+`grid_ceiling` estimates it for a reading of Table IV's grid (dock_task.grids) by projecting the
+optimal policy onto the cells (majority vote of its actions at the fine grid's points in each
+cell), then improving the table cell by cell, keeping a flipped action where the simulator,
+on the same seed, docks more often.
 """
 
 from __future__ import annotations
@@ -15,10 +21,12 @@ import math
 
 import numpy as np
 
+from dock_task.grids import make_grid
+
 from dock_sim.world import BatchDockEnv, LEFT, Outcome, RIGHT, WorldConfig
 
-__all__ = ['GridPolicy', 'Ceiling', 'evaluate_policy', 'optimal_policy', 'ceiling',
-           'toward_square']
+__all__ = ['Ceiling', 'GridCeiling', 'GridPolicy', 'ceiling', 'evaluate_policy', 'grid_ceiling',
+           'optimal_policy', 'random_policy', 'toward_square']
 
 
 @dataclasses.dataclass(frozen=True)
@@ -137,3 +145,87 @@ def ceiling(config: WorldConfig | None = None, trials: int = 10_000, seed: int =
     model = float(policy.values(starts).max(axis=1).mean())
     return Ceiling(success, 1.96 * math.sqrt(success * (1 - success) / trials), model, trials,
                    policy)
+
+
+def random_policy(seed: int = 0):
+    """A policy of uniformly random actions (what a learner does before it knows anything)."""
+    rng = np.random.default_rng(seed)
+    return lambda obs: rng.integers(0, 2, size=len(np.atleast_2d(obs)))
+
+
+@dataclasses.dataclass(frozen=True)
+class GridCeiling:
+    """The best policy constant on the cells of a grid reading, as found and measured."""
+
+    reading: str
+    """The grid reading (dock_task.grids.GRID_READINGS)."""
+    success: float
+    """Success rate of the improved cell policy, on trials of a seed not used to improve it."""
+    ci95: float
+    """Half-width of its 95% interval (normal approximation)."""
+    projected_success: float
+    """Success rate of the optimal policy projected onto the cells, before improvement."""
+    trials: int
+    """Simulated trials behind `success`."""
+    table: np.ndarray
+    """The action of every cell, in the order of the grid's index()."""
+    flips: int
+    """Cells whose projected action the improvement changed."""
+
+
+def _cell_policy(grid, table: np.ndarray):
+    return lambda obs: table[grid.index(obs)]
+
+
+def _success_and_visits(grid, table: np.ndarray, config: WorldConfig, trials: int,
+                        seed: int) -> tuple[float, np.ndarray]:
+    """Success rate of the cell policy and how many decisions each cell saw."""
+    env = BatchDockEnv(trials, config, np.random.default_rng(seed))
+    obs, _ = env.reset()
+    visits = np.zeros(grid.n_cells, dtype=np.int64)
+    while not env.done.all():
+        cells = grid.index(obs)
+        visits += np.bincount(cells[~env.done], minlength=grid.n_cells)
+        obs, *_ = env.step(table[cells].astype(np.int64))
+    return float(np.mean(env.outcome == Outcome.DOCKED)), visits
+
+
+def grid_ceiling(config: WorldConfig | None = None, reading: str = 'bins',
+                 policy: GridPolicy | None = None, trials: int = 4000, rounds: int = 2,
+                 final_trials: int = 10_000, seed: int = 1) -> GridCeiling:
+    """The best policy constant on the cells of Table IV's grid read as `reading`.
+
+    The optimal policy (given, or solved) is projected onto the cells by majority vote over
+    its fine grid's points; then, for `rounds` passes over the cells the policy visits (most
+    visited first), a cell's action is flipped and kept if `trials` trials on seed `seed`
+    dock more often. The result is measured on `final_trials` trials of another seed.
+    """
+    c = config or WorldConfig()
+    grid = make_grid(reading, c.observation_low, c.observation_high)
+    policy = policy or optimal_policy(c)
+    points = np.stack([g.ravel() for g in np.meshgrid(policy.alpha, policy.distance,
+                                                       indexing='ij')], axis=1)
+    votes = np.bincount(grid.index(points) * 2 + policy(points), minlength=2 * grid.n_cells)
+    table = votes.reshape(-1, 2).argmax(axis=1)
+    projected = table.copy()
+    best, visits = _success_and_visits(grid, table, c, trials, seed)
+    for _ in range(rounds):
+        changed = False
+        for cell in np.argsort(-visits, kind='stable'):
+            if visits[cell] == 0:
+                break
+            table[cell] ^= 1
+            rate, new_visits = _success_and_visits(grid, table, c, trials, seed)
+            if rate > best:
+                best, visits, changed = rate, new_visits, True
+            else:
+                table[cell] ^= 1
+        if not changed:
+            break
+    final = evaluate_policy(_cell_policy(grid, table), c, final_trials, seed + 1)
+    success = float(np.mean(final == Outcome.DOCKED))
+    start = evaluate_policy(_cell_policy(grid, projected), c, final_trials, seed + 1)
+    return GridCeiling(reading, success,
+                       1.96 * math.sqrt(success * (1 - success) / final_trials),
+                       float(np.mean(start == Outcome.DOCKED)), final_trials, table,
+                       int((table != projected).sum()))

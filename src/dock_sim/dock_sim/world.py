@@ -217,7 +217,7 @@ class BatchDockEnv:
 
         reward = np.zeros(self.n)
         reward[idx] = np.where(docked, c.goal_reward,
-                               np.where(ended, c.fail_reward, c.step_reward))
+                               np.where(ended, c.fail_reward, c.step_reward_at(end_distance)))
         terminated = np.zeros(self.n, dtype=bool)
         terminated[idx] = ended
         truncated = np.zeros(self.n, dtype=bool)
@@ -362,7 +362,7 @@ class DockEnv:
         elif outside:
             self._outcome, reward = Outcome.LEFT_STATE_SPACE, c.fail_reward
         else:
-            reward = c.step_reward
+            reward = c.step_reward_at(self._state[1])
             if self._steps >= c.max_steps:
                 self._outcome = Outcome.TIMED_OUT
         self._obs = self._observe(*self._state, previous=self._obs)

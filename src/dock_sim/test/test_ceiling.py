@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from dock_sim.ceiling import (_interpolate, ceiling, evaluate_policy, GridPolicy,
-                              toward_square)
+from dock_sim.ceiling import (_interpolate, ceiling, evaluate_policy, grid_ceiling,
+                              GridPolicy, random_policy, toward_square)
+from dock_task.grids import make_grid
 from dock_sim.world import Outcome, WorldConfig
 
 
@@ -53,3 +54,27 @@ def test_grid_policy_acts_on_single_and_batched_observations(default_ceiling) ->
     assert policy(np.array([math.radians(40), 2.5])).tolist() == [0]
     assert policy(np.array([[math.radians(-40), 2.5], [math.radians(40), 2.5]])).tolist() == [
         1, 0]
+
+
+def test_the_bin_reading_admits_a_far_better_cell_policy_than_the_nearest(
+        default_ceiling) -> None:
+    """Best policies constant on cells: bins reach 0.85+, nearest points stay near half.
+
+    The nearest-point cell around alpha = 0 spans the goal's +-5 deg, so one action there
+    turns half of the arrivals away from the square.
+    """
+    config = WorldConfig()
+    found = {r: grid_ceiling(config, r, default_ceiling.policy, trials=600, rounds=1,
+                             final_trials=3000) for r in ('bins', 'nearest')}
+    assert found['bins'].success >= 0.85
+    assert found['nearest'].success <= 0.6
+    assert found['bins'].success <= default_ceiling.success + 0.01
+    grid = make_grid('bins', config.observation_low, config.observation_high)
+    assert found['bins'].table.shape == (grid.n_cells,)
+    assert found['bins'].projected_success > 0.8
+
+
+def test_a_random_policy_rarely_docks() -> None:
+    """Uniformly random turns dock a few percent of the default world's trials."""
+    rate = np.mean(evaluate_policy(random_policy(0), trials=4000) == Outcome.DOCKED)
+    assert 0.0 < rate < 0.05

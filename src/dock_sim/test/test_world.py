@@ -155,6 +155,7 @@ def test_reset_seed_restarts_the_generator() -> None:
     {},
     {'alpha_noise_deg': 1.0, 'alpha_bias_deg': 0.5, 'distance_noise': 0.02,
      'distance_bias_m': 0.01, 'dropout': 0.2},
+    {'step_reward_reading': 'steps_to_go'},
 ])
 def test_batch_of_one_matches_the_single_env_step_for_step(noise: dict) -> None:
     """With one generator seed, the batched twin reproduces the single env exactly."""
@@ -172,7 +173,10 @@ def test_batch_of_one_matches_the_single_env_step_for_step(noise: dict) -> None:
             obs, reward, terminated, truncated, info = single.step(action)
             b_obs, b_reward, b_term, b_trunc, b_info = batch.step(np.array([action]))
             np.testing.assert_allclose(b_obs[0], obs, atol=1e-12)
-            assert (b_reward[0], b_term[0], b_trunc[0]) == (reward, terminated, truncated)
+            # The reading 'steps_to_go' rewards the distance, which numpy and math may round
+            # one ulp apart.
+            assert b_reward[0] == pytest.approx(reward, abs=1e-12)
+            assert (b_term[0], b_trunc[0]) == (terminated, truncated)
             assert Outcome(b_info['outcome'][0]).name.lower() == info['outcome']
             done = terminated or truncated
 
@@ -280,9 +284,10 @@ def test_bad_actions_are_refused() -> None:
         batch.step(np.array([0, 1]))
 
 
-def test_reward_model_agrees_with_the_steps_taken() -> None:
+@pytest.mark.parametrize('reading', ['constant', 'steps_to_go'])
+def test_reward_model_agrees_with_the_steps_taken(reading: str) -> None:
     """The env's declared reward model gives the reward and ending of every simulated step."""
-    env = make_env(seed=0)
+    env = make_env(seed=0, step_reward_reading=reading)
     rng = np.random.default_rng(1)
     checked = 0
     for _ in range(200):

@@ -9,11 +9,13 @@ Table IV of the paper, as this project reads it (docs/algorithms.md has every re
 | Goal: alpha [-5, 5] deg, distance [0, 180] mm | `goal_alpha_deg` 5, `goal_distance_m` 0.18 |
 | reward = 100 at the goal | `goal_reward` = 100 |
 | reward = -50 if it finishes outside the state space | `fail_reward` = -50 |
-| a per-step value that decreases as the steps to the goal increase | `step_reward` = -1 |
+| a per-step value that decreases as the steps to the goal increase | `step_reward` = -1 (below) |
 | Vr fixed to either -5 deg/s or 5 deg/s | `Control.turn_rate_deg_s` = 5 |
 
 The robot arrives when its distance falls to the goal distance: docked if the bearing is then
 within the goal's, missed otherwise (a failure, rewarded as leaving the state space).
+The step reward has two readings (`step_reward_reading`): -1 every decision ('constant', the
+default), or -1 times the share of the steps still to go ('steps_to_go').
 """
 
 from __future__ import annotations
@@ -24,7 +26,13 @@ import math
 
 import numpy as np
 
-__all__ = ['Control', 'Outcome', 'Search', 'TaskConfig', 'task_reward', 'terminal_outcome']
+__all__ = ['Control', 'Outcome', 'STEP_REWARD_READINGS', 'Search', 'TaskConfig', 'task_reward',
+           'terminal_outcome']
+
+STEP_REWARD_READINGS = ('constant', 'steps_to_go')
+"""Readings of Table IV's step reward, "decreases as the number of the steps to the goal
+increases": a constant cost per step (the return falls with the steps taken), or a cost that
+grows with the steps still to go (a function of the state, so still Markov)."""
 
 
 class Outcome(enum.IntEnum):
@@ -61,6 +69,10 @@ class TaskConfig:
     """Reward on leaving the state space or arriving off the goal's bearing (Table IV)."""
     step_reward: float = -1.0
     """Reward of every other decision, so the return falls as the steps to the goal grow."""
+    step_reward_reading: str = 'constant'
+    """'constant': step_reward each decision; 'steps_to_go': step_reward times the share of
+    the steps still to go, (distance - goal distance) / (distance limit - goal distance), a
+    function of the state (at constant speed the steps to go are proportional to it)."""
 
     def __post_init__(self) -> None:
         for name in ('alpha_limit_deg', 'distance_limit_m', 'goal_alpha_deg',
@@ -77,6 +89,17 @@ class TaskConfig:
         for name in ('goal_reward', 'fail_reward', 'step_reward'):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f'{name} must be finite, got {getattr(self, name)}')
+        if self.step_reward_reading not in STEP_REWARD_READINGS:
+            raise ValueError(f'step_reward_reading must be one of {STEP_REWARD_READINGS}, got '
+                             f'{self.step_reward_reading!r}')
+
+    def step_reward_at(self, distance):
+        """The reward of a decision that ends, not terminal, at distance (float or array)."""
+        if self.step_reward_reading == 'constant':
+            return self.step_reward + 0.0 * distance  # a float or an array, as distance is
+        share = (distance - self.goal_distance_m) / (self.distance_limit_m
+                                                     - self.goal_distance_m)
+        return self.step_reward * share
 
     @property
     def observation_low(self) -> np.ndarray:
@@ -148,7 +171,8 @@ def task_reward(next_obs: np.ndarray, task: TaskConfig) -> tuple[np.ndarray, np.
     """Table IV's reward and termination on arriving at states (n, 2): (reward, terminated).
 
     Arrival at or below the goal distance ends the trial, docked if |alpha| is within the
-    goal; beyond the state space it ends failed; any other step costs `step_reward`.
+    goal; beyond the state space it ends failed; any other step is rewarded
+    `task.step_reward_at(distance)`.
     """
     alpha, distance = np.asarray(next_obs, dtype=float).reshape(-1, 2).T
     arrived = distance <= task.goal_distance_m
@@ -157,5 +181,5 @@ def task_reward(next_obs: np.ndarray, task: TaskConfig) -> tuple[np.ndarray, np.
         distance > task.distance_limit_m)
     terminated = arrived | outside
     reward = np.where(docked, task.goal_reward,
-                      np.where(terminated, task.fail_reward, task.step_reward))
+                      np.where(terminated, task.fail_reward, task.step_reward_at(distance)))
     return reward, terminated

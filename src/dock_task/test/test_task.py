@@ -50,6 +50,19 @@ def test_task_reward_is_the_batched_twin_of_terminal_outcome() -> None:
         assert r == expected
 
 
+def test_the_steps_to_go_reading_costs_more_the_farther_from_the_goal() -> None:
+    """'steps_to_go': -1 at the box's edge, 0 at the goal distance, linear between; Markov."""
+    task = TaskConfig(step_reward_reading='steps_to_go')
+    distances = np.array([0.18, 1.59, 3.0])
+    np.testing.assert_allclose(task.step_reward_at(distances), [0.0, -0.5, -1.0])
+    reward, terminated = task_reward(np.stack([np.zeros(3), [0.5, 1.59, 2.9]], axis=1), task)
+    assert not terminated.any()
+    np.testing.assert_allclose(reward, -(np.array([0.5, 1.59, 2.9]) - 0.18) / 2.82)
+    assert TASK.step_reward_at(2.5) == -1.0 and TASK.step_reward_at(0.3) == -1.0
+    with pytest.raises(ValueError, match='step_reward_reading'):
+        TaskConfig(step_reward_reading='per_metre')
+
+
 def test_outcomes_are_numbered_as_the_trial_event_message() -> None:
     """The enum's values are dock_interfaces/TrialEvent's OUTCOME_* constants."""
     assert [int(o) for o in (Outcome.STARTED, Outcome.DOCKED, Outcome.LEFT_STATE_SPACE,
