@@ -16,7 +16,8 @@ from dock_learning.model_based import ModelLspiPlus, ModelLspiPlusConfig, Reward
 from dock_learning.tabular import (DynaQ, DynaQConfig, DynaQPS, DynaQPSConfig, DynaQPSDE,
                                    DynaQPSDEConfig, QLearning, QLearningConfig)
 
-__all__ = ['ALGORITHMS', 'PAPER_ALGORITHMS', 'load_agent', 'make_agent', 'make_config']
+__all__ = ['ALGORITHMS', 'LABELS', 'PAPER_ALGORITHMS', 'TABULAR_ALGORITHMS', 'label', 'load_agent',
+           'make_agent', 'make_config']
 
 ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
     # Learns the dynamics only; the task's reward function comes from the env when it has one.
@@ -24,6 +25,7 @@ ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
     # Less random exploration than the paper's 0.4: random turns make the robot drift off.
     'lspi': (Lspi, LspiConfig(epsilon=0.1, late_trials=50)),
     'q_learning': (QLearning, QLearningConfig()),
+    # The three Dyna learners plan alike: 5 expected updates per real step.
     'dyna_q': (DynaQ, DynaQConfig()),
     'dyna_q_ps': (DynaQPS, DynaQPSConfig()),
     'dyna_q_ps_de': (DynaQPSDE, DynaQPSDEConfig()),
@@ -40,6 +42,29 @@ ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
 
 PAPER_ALGORITHMS = ('lspi_plus', 'lspi', 'q_learning', 'dyna_q', 'dyna_q_ps', 'dyna_q_ps_de')
 """The six learners of the paper's Fig. 5, what `--algorithms all` runs."""
+
+TABULAR_ALGORITHMS = ('q_learning', 'dyna_q', 'dyna_q_ps', 'dyna_q_ps_de')
+"""The paper's tabular baselines (tabular.py), in the order Fig. 5 ranks them."""
+
+LABELS: dict[str, str] = {
+    'lspi_plus': 'LSPI+',
+    'lspi_plus_known_task': 'LSPI+ (knows the task)',
+    'lspi': 'LSPI',
+    'q_learning': 'Q-learning',
+    'dyna_q': 'Dyna-Q',
+    'dyna_q_ps': 'Dyna-Q+PS',
+    'dyna_q_ps_de': 'Dyna-Q+PS+DE',
+    'lspi_paper': "LSPI (paper's settings)",
+    'lspi_plus_paper': "LSPI+ (paper's settings)",
+    'lspi_plus_literal': 'LSPI+ (literal reading)',
+    'lspi_plus_learned': 'LSPI+ (learned local model)',
+}
+"""name -> the label tables and plots use; a learner given the task's reward function says so."""
+
+
+def label(name: str) -> str:
+    """The label of learner name in tables and plots (the name itself if it has none)."""
+    return LABELS.get(name, name)
 
 
 def _coerce(value: Any, hint: Any) -> Any:

@@ -6,9 +6,12 @@ and average actions to the goal. Each (algorithm, seed) run is independent, so r
 process pool. Evaluation starts depend on the seed and the evaluation point only, so every
 algorithm is measured on the same starts (common random numbers).
 
-Any Gymnasium-style environment works through `--env MODULE:FACTORY` (see main()). The state
-box comes from the env's `observation_low`/`observation_high`, else from a Gymnasium
-`observation_space` with finite bounds, else from `--state-low`/`--state-high`.
+Any Gymnasium-style environment works through `--env MODULE:FACTORY` (see main()); without
+`--env` the run is on the Fig. 5 world, `dock_sim.make_env(preset='vicinity')`. The state box is
+`--state-low`/`--state-high` when given, else the env's `observation_low`/`observation_high`,
+else a Gymnasium `observation_space` with finite bounds, else Table IV's (alpha +-80 deg,
+distance 0-3 m). Runs go to a local process pool, or with `--scheduler tcp://HOST:PORT` to a
+Dask distributed cluster; every seed is derived from names, so the results are the same.
 """
 
 from __future__ import annotations
@@ -31,29 +34,40 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from scipy import stats
 
-from dock_learning.algorithms import ALGORITHMS, PAPER_ALGORITHMS, make_agent, make_config
+from dock_task.task import TaskConfig
+
+from dock_learning.algorithms import ALGORITHMS, label, make_agent, make_config, PAPER_ALGORITHMS
 from dock_learning.errors import ConfigError
 
 __all__ = [
-    'ExperimentConfig', 'RunResult', 'evaluate', 'evaluate_agents', 'learn_trial',
-    'load_factory', 'main', 'run_experiment', 'run_group', 'run_one', 'state_bounds',
-    'summarize', 'trials_to',
+    'DEFAULT_ENV', 'FIG5_ENV_KWARGS', 'ExperimentConfig', 'RunResult', 'caption_of', 'evaluate',
+    'evaluate_agents', 'experiment_tasks', 'find_ceilings', 'learn_trial', 'load_factory',
+    'main', 'plot_curves', 'run_experiment', 'run_group', 'run_one', 'run_tasks',
+    'state_bounds', 'summarize', 'trials_sustained', 'trials_to', 'write_outputs',
 ]
+
+DEFAULT_ENV = 'dock_sim:make_env'
+"""The environment factory when --env is not given."""
+FIG5_ENV_KWARGS = (('preset', 'vicinity'),)
+"""Its keywords for the Fig. 5 world (docs/fidelity.md says why this world)."""
+SUSTAIN = 3
+"""Evaluations in a row at or above a level for it to count as sustained."""
 
 
 @dataclasses.dataclass(frozen=True)
 class ExperimentConfig:
     """What to run: environment, learners, seeds and the evaluation protocol."""
 
-    env: str = 'dock_sim:make_env'
+    env: str = DEFAULT_ENV
     """MODULE:FACTORY of a Gymnasium-style environment."""
-    env_kwargs: tuple[tuple[str, Any], ...] = ()
-    """Keyword arguments of the factory, as (name, value) pairs."""
+    env_kwargs: tuple[tuple[str, Any], ...] | None = None
+    """Keyword arguments of the factory as (name, value) pairs; None: the Fig. 5 world's
+    (FIG5_ENV_KWARGS) for the default env, none for another."""
     algorithms: tuple[str, ...] = PAPER_ALGORITHMS
     """Registry names of the learners (algorithms.ALGORITHMS)."""
     seeds: int = 20
     """Independent runs per learner, seeds 0 .. seeds - 1."""
-    trials: int = 250
+    trials: int = 300
     """Learning trials per run."""
     eval_every: int = 5
     """Learning trials between two greedy evaluations (the paper's 5)."""
@@ -71,6 +85,9 @@ class ExperimentConfig:
     """Seeds of one learner run side by side in one process and evaluated in one batch."""
 
     def __post_init__(self) -> None:
+        if self.env_kwargs is None:
+            object.__setattr__(self, 'env_kwargs',
+                               FIG5_ENV_KWARGS if self.env == DEFAULT_ENV else ())
         unknown = [a for a in self.algorithms if a not in ALGORITHMS]
         if unknown:
             raise ConfigError(f'unknown algorithm(s) {unknown}; known: {", ".join(ALGORITHMS)}')
@@ -109,9 +126,15 @@ def load_factory(spec: str) -> Callable[..., Any]:
 
 def state_bounds(env: Any, low: Sequence[float] | None = None,
                  high: Sequence[float] | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The state box: explicit bounds first, then the env's, or a clear error."""
+    """The state box: explicit bounds first, then the env's, else Table IV's."""
+    if (low is None) != (high is None):
+        raise ConfigError('give both --state-low and --state-high, or neither')
     if low is not None and high is not None:
-        return np.asarray(low, float), np.asarray(high, float)
+        low, high = np.asarray(low, float), np.asarray(high, float)
+        if low.shape != high.shape or not (high > low).all():
+            raise ConfigError(f'--state-low {low.tolist()} must be below --state-high '
+                              f'{high.tolist()} in every dimension')
+        return low, high
     if hasattr(env, 'observation_low') and hasattr(env, 'observation_high'):
         return np.asarray(env.observation_low, float), np.asarray(env.observation_high, float)
     space = getattr(env, 'observation_space', None)
@@ -119,8 +142,8 @@ def state_bounds(env: Any, low: Sequence[float] | None = None,
         lo, hi = np.asarray(space.low, float), np.asarray(space.high, float)
         if np.isfinite(lo).all() and np.isfinite(hi).all():
             return lo, hi
-    raise ConfigError('the environment has no observation_low/high nor a bounded '
-                      'observation_space: give --state-low and --state-high')
+    task = TaskConfig()
+    return task.observation_low, task.observation_high
 
 
 def _seed_of(*parts: Any) -> int:
@@ -265,8 +288,10 @@ def learn_trial(config: ExperimentConfig, env: Any, agent: Any, seed: int | None
     agent.end_trial()
 
 
-def _run_task(task: tuple[ExperimentConfig, str, tuple[int, ...]]) -> list[RunResult]:
-    return run_group(*task)
+def _run_task(indexed: tuple[int, tuple[ExperimentConfig, str, tuple[int, ...]]]
+              ) -> tuple[int, list[RunResult]]:
+    index, task = indexed
+    return index, run_group(*task)
 
 
 def trials_to(trials: Sequence[int], mean: Sequence[float], level: float) -> int | None:
@@ -274,6 +299,15 @@ def trials_to(trials: Sequence[int], mean: Sequence[float], level: float) -> int
     for t, m in zip(trials, mean):
         if m >= level - 1e-12:
             return int(t)
+    return None
+
+
+def trials_sustained(trials: Sequence[int], mean: Sequence[float], level: float,
+                     run: int = SUSTAIN) -> int | None:
+    """The first evaluation point from which `run` evaluations in a row reach level, or None."""
+    for i in range(len(mean) - run + 1):
+        if all(m >= level - 1e-12 for m in mean[i:i + run]):
+            return int(trials[i])
     return None
 
 
@@ -309,7 +343,9 @@ def summarize(results: Sequence[RunResult], algorithms: Sequence[str]) -> dict[s
         to_goal = np.where(found.any(axis=0), np.where(found, to_goal, 0.0).sum(axis=0)
                            / np.maximum(found.sum(axis=0), 1), math.nan)
         out[name] = {
+            'label': label(name),
             'trials_to_80': trials_to(trials, mean, 0.8),
+            'trials_to_80_sustained': trials_sustained(trials, mean, 0.8),
             'trials_to_90': trials_to(trials, mean, 0.9),
             'trials_to_95_median': trials_to(trials, median, 0.95),
             'curve': {
@@ -327,7 +363,8 @@ def summarize(results: Sequence[RunResult], algorithms: Sequence[str]) -> dict[s
 
 
 def write_outputs(out_dir: pathlib.Path, summary: dict[str, Any],
-                  results: Sequence[RunResult], ceiling: float | None, plot: bool) -> None:
+                  results: Sequence[RunResult], ceilings: dict[str, float], plot: bool,
+                  caption: str = '') -> None:
     """summary.json, curves.csv (means), runs.csv (every seed) and fig5.png."""
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / 'summary.json').write_text(json.dumps(summary, indent=1) + '\n')
@@ -349,73 +386,117 @@ def write_outputs(out_dir: pathlib.Path, summary: dict[str, Any],
             for row in zip(r.trials, r.success, r.reward_per_step, r.steps_to_goal):
                 w.writerow([r.algorithm, r.seed, *row])
     if plot:
-        plot_curves(summary, out_dir / 'fig5.png', ceiling)
+        plot_curves(summary, out_dir / 'fig5.png', ceilings, caption)
 
 
-def plot_curves(summary: dict[str, Any], path: pathlib.Path, ceiling: float | None) -> None:
-    """Fig. 5's style: % successful docking against learning trials, 95% bands."""
+def caption_of(config: ExperimentConfig) -> str:
+    """The world, seeds, trials and protocol of a run, for a figure's caption."""
+    kwargs = ', '.join(f'{k}={v!r}' for k, v in config.env_kwargs)
+    return (f'{config.env}({kwargs}); mean of {config.seeds} seeds, shaded: 95% interval of '
+            f'the mean; {config.trials} learning trials, after every {config.eval_every} a '
+            f'greedy evaluation of {config.eval_trials} trials (same starts for every learner)')
+
+
+def plot_curves(summary: dict[str, Any], path: pathlib.Path, ceilings: dict[str, float],
+                caption: str = '') -> None:
+    """Fig. 5's style: % successful docking against learning trials, 95% bands.
+
+    The legend sits beside the axes, off the data; each ceiling is a labelled dashed line.
+    """
     import matplotlib
     matplotlib.use('Agg')
+    import textwrap
     from matplotlib import pyplot as plt
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(9, 5))
     for name, entry in summary['algorithms'].items():
         c = entry['curve']
         t = np.array(c['trials'])
         m = 100 * np.array(c['success_mean'], dtype=float)
         h = 100 * np.array(c['success_ci95'], dtype=float)
-        ax.plot(t, m, label=name, linewidth=1.5)
+        ax.plot(t, m, label=entry.get('label', label(name)), linewidth=1.5)
         ax.fill_between(t, m - h, m + h, alpha=0.15)
-    if ceiling is not None:
-        ax.axhline(100 * ceiling, color='k', linestyle='--', linewidth=1,
-                   label='optimal policy')
+    for (text, value), style in zip(ceilings.items(), ('--', ':', '-.')):
+        ax.axhline(100 * value, color='k', linestyle=style, linewidth=1,
+                   label=f'{text} ({100 * value:.1f}%)')
     ax.set_xlabel('learning trials')
     ax.set_ylabel('successful docking (%)')
-    ax.set_ylim(0, 100)
+    ax.set_ylim(0, 102)
     ax.grid(alpha=0.3)
-    ax.legend(loc='lower right', fontsize=8)
-    fig.tight_layout()
+    ax.legend(loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    if caption:
+        fig.text(0.01, 0.01, textwrap.fill(caption, 120), fontsize=7, va='bottom')
+    fig.tight_layout(rect=(0, 0.08 if caption else 0, 1, 1))
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
-def find_ceiling(config: ExperimentConfig) -> float | None:
-    """The optimal policy's success rate (dock_sim.ceiling), when the env is dock_sim's."""
+def find_ceilings(config: ExperimentConfig, grid: bool = True) -> dict[str, float]:
+    """The ceilings of a dock_sim env by label; {} for another env.
+
+    The optimal policy's and, with grid, that of the best policy constant on the tabular
+    learners' bins (dock_sim.ceiling).
+    """
     if config.env.partition(':')[0].partition('.')[0] != 'dock_sim':
-        return None
+        return {}
     try:
-        from dock_sim.ceiling import ceiling
+        from dock_sim.ceiling import ceiling, grid_ceiling
     except ImportError:
-        return None
-    env = load_factory(config.env)(**dict(config.env_kwargs))
-    return float(ceiling(env.config).success)
+        return {}
+    world = load_factory(config.env)(**dict(config.env_kwargs)).config
+    best = ceiling(world)
+    out = {'optimal policy': float(best.success)}
+    if grid:
+        out['best policy on the bins'] = float(
+            grid_ceiling(world, 'bins', best.policy).success)
+    return out
+
+
+def run_tasks(tasks: Sequence[tuple[ExperimentConfig, str, tuple[int, ...]]],
+              jobs: int | None = None, scheduler: str | None = None):
+    """Run (config, algorithm, seeds) groups; yield (task index, results) as each finishes.
+
+    On a local pool of `jobs` processes (default all cores), or, given a scheduler address
+    (tcp://HOST:PORT, or any address dask.distributed.Client takes), on that Dask cluster.
+    A group's results depend on its config, algorithm and seeds only, so both give the same.
+    """
+    if scheduler:
+        from dask.distributed import as_completed, Client
+        with Client(scheduler) as client:
+            futures = client.map(_run_task, list(enumerate(tasks)), pure=False)
+            for future in as_completed(futures):
+                yield future.result()
+        return
+    jobs = max(1, min(jobs or os.cpu_count() or 1, len(tasks)))
+    if jobs == 1:
+        yield from map(_run_task, enumerate(tasks))
+        return
+    pool = multiprocessing.get_context('fork').Pool(jobs)
+    try:
+        yield from pool.imap_unordered(_run_task, enumerate(tasks))
+    finally:
+        pool.close()
+        pool.join()
+
+
+def experiment_tasks(config: ExperimentConfig
+                     ) -> list[tuple[ExperimentConfig, str, tuple[int, ...]]]:
+    """The (config, algorithm, seed group) tasks of one experiment."""
+    size = config.eval_group
+    groups = [tuple(range(i, min(i + size, config.seeds))) for i in range(0, config.seeds, size)]
+    return [(config, a, g) for a in config.algorithms for g in groups]
 
 
 def run_experiment(config: ExperimentConfig, jobs: int | None = None,
-                   progress: Callable[[int, int, RunResult], None] | None = None
-                   ) -> tuple[dict[str, Any], list[RunResult]]:
-    """Every (algorithm, seed) run, in a pool of `jobs` processes; (summary, runs)."""
-    size = config.eval_group
-    groups = [tuple(range(i, min(i + size, config.seeds))) for i in range(0, config.seeds, size)]
-    tasks = [(config, a, g) for a in config.algorithms for g in groups]
+                   progress: Callable[[int, int, RunResult], None] | None = None,
+                   scheduler: str | None = None) -> tuple[dict[str, Any], list[RunResult]]:
+    """Every (algorithm, seed) run, on a local pool or a Dask cluster; (summary, runs)."""
     total = len(config.algorithms) * config.seeds
-    jobs = max(1, min(jobs or os.cpu_count() or 1, len(tasks)))
     results: list[RunResult] = []
-    if jobs == 1:
-        iterator = map(_run_task, tasks)
-        pool = None
-    else:
-        pool = multiprocessing.get_context('fork').Pool(jobs)
-        iterator = pool.imap_unordered(_run_task, tasks)
-    try:
-        for group in iterator:
-            for result in group:
-                results.append(result)
-                if progress:
-                    progress(len(results), total, result)
-    finally:
-        if pool is not None:
-            pool.close()
-            pool.join()
+    for _, group in run_tasks(experiment_tasks(config), jobs, scheduler):
+        for result in group:
+            results.append(result)
+            if progress:
+                progress(len(results), total, result)
     return summarize(results, config.algorithms), results
 
 
@@ -430,28 +511,39 @@ def _floats(text: str | None) -> tuple[float, ...] | None:
     return None if text is None else tuple(float(v) for v in text.split(','))
 
 
+def _never(value: int | None) -> str:
+    return 'never' if value is None else str(value)
+
+
 def parse_args(argv: Sequence[str] | None) -> tuple[ExperimentConfig, argparse.Namespace]:
     p = argparse.ArgumentParser(
         prog='experiment', description=__doc__.split('\n\n')[0],
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument('--env', default='dock_sim:make_env', help='MODULE:FACTORY of the env')
+    p.add_argument('--env', default=None,
+                   help=f'MODULE:FACTORY of the env (default: {DEFAULT_ENV} with '
+                        f'{dict(FIG5_ENV_KWARGS)}, the Fig. 5 world)')
     p.add_argument('--env-arg', action='append', default=[], metavar='NAME=VALUE',
-                   help='keyword argument of the factory (repeatable)')
+                   help='keyword argument of the factory (repeatable); e.g. preset=wide for '
+                        'the harder world')
     p.add_argument('--algorithms', default='all',
                    help=f'comma-separated names or all ({",".join(PAPER_ALGORITHMS)}); also '
                         f'known: {",".join(a for a in ALGORITHMS if a not in PAPER_ALGORITHMS)}')
     p.add_argument('--seeds', type=int, default=20, help='runs per algorithm')
-    p.add_argument('--trials', type=int, default=250, help='learning trials per run')
+    p.add_argument('--trials', type=int, default=300, help='learning trials per run')
     p.add_argument('--eval-every', type=int, default=5, help='learning trials between evaluations')
     p.add_argument('--eval-trials', type=int, default=100, help='greedy trials per evaluation')
     p.add_argument('--out', default='results/experiment', help='output directory')
     p.add_argument('--jobs', type=int, default=None, help='worker processes (default: all cores)')
+    p.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                   help='run on the Dask cluster of this scheduler (tcp://HOST:PORT) instead of '
+                        'a local process pool')
     p.add_argument('--eval-group', type=int, default=10,
                    help='seeds of a learner run in one process and evaluated in one batch')
     p.add_argument('--param', action='append', default=[], metavar='ALGO.FIELD=VALUE',
                    help='hyperparameter override, e.g. lspi.basis=poly (repeatable)')
-    p.add_argument('--state-low', help='comma-separated lower state bounds, if the env has none')
-    p.add_argument('--state-high', help='comma-separated upper state bounds, if the env has none')
+    p.add_argument('--state-low', help='comma-separated lower state bounds (default: the '
+                                       "env's, else Table IV's)")
+    p.add_argument('--state-high', help='comma-separated upper state bounds')
     p.add_argument('--ceiling', type=float, help='success fraction of the optimal policy to draw')
     p.add_argument('--no-plot', action='store_true', help='skip fig5.png')
     args = p.parse_args(argv)
@@ -467,14 +559,15 @@ def parse_args(argv: Sequence[str] | None) -> tuple[ExperimentConfig, argparse.N
         if not sep or not dot:
             p.error(f'--param must be ALGO.FIELD=VALUE, got {item!r}')
         params.append((algo, field, _literal(value)))
-    env_kwargs = []
+    env_kwargs = dict(FIG5_ENV_KWARGS) if args.env is None else {}
     for item in args.env_arg:
         key, sep, value = item.partition('=')
         if not sep:
             p.error(f'--env-arg must be NAME=VALUE, got {item!r}')
-        env_kwargs.append((key, _literal(value)))
+        env_kwargs[key] = _literal(value)
     config = ExperimentConfig(
-        env=args.env, env_kwargs=tuple(env_kwargs), algorithms=tuple(names), seeds=args.seeds,
+        env=args.env or DEFAULT_ENV, env_kwargs=tuple(env_kwargs.items()),
+        algorithms=tuple(names), seeds=args.seeds,
         trials=args.trials, eval_every=args.eval_every, eval_trials=args.eval_trials,
         eval_group=args.eval_group,
         params=tuple(params), state_low=_floats(args.state_low),
@@ -509,18 +602,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             print(line, file=sys.stderr, flush=True)
 
-    summary, results = run_experiment(config, args.jobs, progress)
+    summary, results = run_experiment(config, args.jobs, progress, args.scheduler)
     wall = time.perf_counter() - started
     summary['wall_seconds'] = wall
     summary['config'] = dataclasses.asdict(config)
-    ceiling = args.ceiling if args.ceiling is not None else find_ceiling(config)
-    summary['ceiling'] = ceiling
+    if args.ceiling is not None:
+        ceilings = {'optimal policy': args.ceiling}
+    else:
+        tabular = any(ALGORITHMS[a][0].__module__.endswith('tabular') for a in config.algorithms)
+        ceilings = find_ceilings(config, grid=tabular and not args.no_plot)
+    summary['ceiling'] = ceilings.get('optimal policy')
+    summary['ceilings'] = ceilings
     out = pathlib.Path(args.out)
-    write_outputs(out, summary, results, ceiling, not args.no_plot)
-    print(f'{"algorithm":<16} {"to 80%":>7} {"to 90%":>7} {"final":>6} {"median final":>13}')
-    for name, e in summary['algorithms'].items():
+    write_outputs(out, summary, results, ceilings, not args.no_plot, caption_of(config))
+    print(f'{"algorithm":<24} {"to 80%":>7} {"80% held":>9} {"to 90%":>7} {"final":>6} '
+          f'{"median final":>13}')
+    for e in summary['algorithms'].values():
         c = e['curve']
-        print(f'{name:<16} {str(e["trials_to_80"]):>7} {str(e["trials_to_90"]):>7} '
+        print(f'{e["label"]:<24} {_never(e["trials_to_80"]):>7} '
+              f'{_never(e["trials_to_80_sustained"]):>9} {_never(e["trials_to_90"]):>7} '
               f'{c["success_mean"][-1]:>6.2f} {c["success_median"][-1]:>13.2f}')
     print(f'wall time {wall:.1f} s; wrote {out}/summary.json, curves.csv, runs.csv'
           + ('' if args.no_plot else ', fig5.png'))

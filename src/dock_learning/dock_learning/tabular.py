@@ -61,8 +61,8 @@ class QLearningConfig:
 class DynaQConfig(QLearningConfig):
     """Hyperparameters of Dyna-Q."""
 
-    planning_steps: int = 10
-    """Expected updates from the model after every real step."""
+    planning_steps: int = 5
+    """Expected updates from the model after every real step (Sutton & Barto's Dyna maze: 5)."""
 
 
 @dataclasses.dataclass(frozen=True)

@@ -13,8 +13,12 @@ import sys
 import numpy as np
 import pytest
 
+from dock_learning.algorithms import ALGORITHMS, label, LABELS
+from dock_learning.errors import ConfigError
 from dock_learning.experiment import (evaluate, evaluate_agents, ExperimentConfig, main,
-                                      run_group, run_one, RunResult, summarize, trials_to)
+                                      parse_args, run_experiment, run_group, run_one,
+                                      RunResult, state_bounds, summarize, trials_sustained,
+                                      trials_to)
 
 HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
@@ -67,15 +71,84 @@ def test_lspi_learns_the_toy_task(toy_on_path, tmp_path) -> None:
     assert curve['success_mean'][-1] >= 0.8
 
 
-def test_bounds_come_from_the_command_line_when_the_env_has_none(toy_on_path,
-                                                                 tmp_path) -> None:
-    """Without observation_low/high the run needs --state-low/--state-high, then works."""
+def test_an_env_without_bounds_gets_table_ivs_and_the_command_line_wins(toy_on_path,
+                                                                         tmp_path) -> None:
+    """No observation_low/high: Table IV's box (+-80 deg, 0-3 m); --state-low/high win."""
+    import toy_env
+    np.testing.assert_allclose(state_bounds(toy_env.make_env(bounds=False)),
+                               [[-np.radians(80), 0.0], [np.radians(80), 3.0]])
+    np.testing.assert_allclose(state_bounds(toy_env.make_env(), [-0.5, 0], [0.5, 1]),
+                               [[-0.5, 0.0], [0.5, 1.0]])
+    with pytest.raises(ConfigError, match='below'):
+        state_bounds(toy_env.make_env(), [0.5, 0], [-0.5, 1])
     args = ['--env', 'toy_env:make_env', '--env-arg', 'bounds=False', '--algorithms',
             'dyna_q', '--seeds', '1', '--trials', '5', '--eval-trials', '3', '--jobs', '1',
             '--no-plot', '--out', str(tmp_path)]
-    assert main(args) == 2
-    assert main(args + ['--state-low=-0.5,0', '--state-high', '0.5,1']) == 0
+    assert main(args) == 0
     check_summary(tmp_path / 'summary.json', ['dyna_q'], 2)
+    assert main(args + ['--state-low=-0.5,0', '--state-high', '0.5,1']) == 0
+    assert main(args + ['--state-low=-0.5,0']) == 2
+
+
+def test_no_env_means_the_fig5_world() -> None:
+    """Without --env the run is on dock_sim's vicinity preset; with --env, none of it."""
+    config, _ = parse_args(['--algorithms', 'q_learning'])
+    assert config.env == 'dock_sim:make_env' and dict(config.env_kwargs) == {
+        'preset': 'vicinity'}
+    assert ExperimentConfig().env_kwargs == (('preset', 'vicinity'),)
+    assert ExperimentConfig(env='toy_env:make_env').env_kwargs == ()
+    config, _ = parse_args(['--env-arg', 'preset=wide'])
+    assert dict(config.env_kwargs) == {'preset': 'wide'}
+
+
+def test_sustained_means_three_evaluations_in_a_row() -> None:
+    """trials_to_80_sustained: the first of three evaluations in a row at 80% or more."""
+    trials = [0, 5, 10, 15, 20, 25]
+    mean = [0.1, 0.85, 0.7, 0.8, 0.9, 0.81]
+    assert trials_to(trials, mean, 0.8) == 5
+    assert trials_sustained(trials, mean, 0.8) == 15
+    assert trials_sustained(trials, mean[:5], 0.8) is None
+
+
+def test_never_reached_prints_never(toy_on_path, tmp_path, capsys) -> None:
+    """A level never reached prints as 'never', and labels name the learners."""
+    assert main(['--env', 'toy_env:make_env', '--algorithms', 'dyna_q_ps', '--seeds', '1',
+                 '--trials', '0', '--eval-trials', '3', '--jobs', '1', '--no-plot', '--out',
+                 str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert 'never' in out and 'None' not in out and 'Dyna-Q+PS' in out
+
+
+def test_every_learner_has_its_own_label_and_only_lspi_plus_is_lspi_plus() -> None:
+    """Labels are distinct; the learner that knows the task is never labelled plain LSPI+."""
+    names = set(ALGORITHMS) | set(LABELS)
+    labels = [label(n) for n in names]
+    assert len(set(labels)) == len(labels)
+    assert [n for n in names if label(n) == 'LSPI+'] == ['lspi_plus']
+    assert label('lspi_plus_known_task') == 'LSPI+ (knows the task)'
+
+
+def run_both_ways(config: ExperimentConfig) -> tuple[list, list]:
+    """The runs of config on a local pool of 2 and on an in-process Dask cluster."""
+    from dask.distributed import LocalCluster
+    _, local = run_experiment(config, jobs=2)
+    with LocalCluster(processes=False, n_workers=2, threads_per_worker=1,
+                      dashboard_address=None) as cluster:
+        _, dask = run_experiment(config, scheduler=cluster.scheduler_address)
+
+    def key(runs):
+        return sorted((r.algorithm, r.seed, r.trials, r.success, r.reward_per_step)
+                      for r in runs)
+    return key(local), key(dask)
+
+
+def test_a_dask_cluster_gives_the_local_pools_results() -> None:
+    """The same seeds give the same curves on the process pool and on a Dask cluster."""
+    config = ExperimentConfig(algorithms=('q_learning', 'dyna_q_ps'), seeds=3, trials=10,
+                              eval_trials=20, eval_group=2)
+    local, dask = run_both_ways(config)
+    assert local == dask and len(local) == 6
+    assert any(s > 0 for run in local for s in run[3])
 
 
 @pytest.mark.parametrize('args, message', [
