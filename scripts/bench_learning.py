@@ -1,8 +1,10 @@
-"""Benchmark dock_learning: LSTDQ speed and the full Fig. 5 reproduction.
+"""Benchmark dock_learning: LSTDQ speed, the grid-policy ceilings and the Fig. 5 reproduction.
 
-Prints Markdown tables and writes results/bench/learning.json. The reproduction is the
-`experiment` default (6 algorithms x 20 seeds x 250 learning trials, a greedy evaluation of
-100 trials every 5) on every core; `--quick` runs 5 seeds x 50 trials instead.
+Prints Markdown tables and writes results/bench/learning.json (the reproduction's whole
+summary, which scripts/write_results.py turns into docs/results.md's tables and Fig. 5). The
+reproduction is the `experiment` default: the Fig. 5 world (dock_sim preset 'vicinity'), the
+six learners of Fig. 5 x 20 seeds x 300 learning trials, a greedy evaluation of 100 trials every
+5, on every core; `--quick` runs 5 seeds x 50 trials instead.
 """
 
 from __future__ import annotations
@@ -15,8 +17,12 @@ import dock_learning  # noqa: F401  (first: it keeps BLAS single-threaded, befor
 import numpy as np
 
 from benchlib import median_time, table, write
-from dock_learning.experiment import ExperimentConfig, find_ceiling, run_experiment
+from dock_learning.experiment import ExperimentConfig, load_factory, run_experiment
 from dock_learning.lstdq import lspi, lstdq
+from dock_sim.ceiling import ceiling, evaluate_policy, grid_ceiling, random_policy
+from dock_sim.world import Outcome
+from dock_task.grids import GRID_READINGS
+from dock_task.starts import START_PRESETS
 
 PAPER = {  # Section V.C: trials to 80% (Q-learning, Dyna-Q) and to the best (LSPI, LSPI+)
     'q_learning': '223 to 80%', 'dyna_q': '180 to 80%', 'lspi': 'about 31 to its best',
@@ -39,9 +45,27 @@ def lstdq_times(n: int = 10_000, k: int = 15) -> tuple[float, float]:
     return one, median_time(run, 5) / iterations
 
 
+def world_ceilings(config: ExperimentConfig) -> dict[str, dict[str, float]]:
+    """Per start preset: the optimal policy, each grid reading's best cell policy, random."""
+    out = {}
+    for preset in START_PRESETS:
+        kwargs = {**dict(config.env_kwargs), 'preset': preset}
+        world = load_factory(config.env)(**kwargs).config
+        best = ceiling(world)
+        entry = {'optimal policy': best.success}
+        for reading in GRID_READINGS:
+            entry[f'best policy on the {reading} grid'] = grid_ceiling(
+                world, reading, best.policy).success
+        entry['random policy'] = float(np.mean(
+            evaluate_policy(random_policy(0), world, 20_000) == Outcome.DOCKED))
+        out[preset] = entry
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--quick', action='store_true', help='5 seeds x 50 trials')
+    parser.add_argument('--scheduler', help='run the reproduction on this Dask scheduler')
     args = parser.parse_args()
     one, per_iteration = lstdq_times()
     print(table('LSTDQ, 10,000 samples x 30 features (one core)', ['measure', 'ms', 'target'], [
@@ -52,31 +76,30 @@ def main() -> None:
     if args.quick:
         config = dataclasses.replace(config, seeds=5, trials=50)
     start = time.perf_counter()
-    summary, _ = run_experiment(config)
+    summary, _ = run_experiment(config, scheduler=args.scheduler)
     wall = time.perf_counter() - start
-    ceiling = find_ceiling(config)
+    ceilings = world_ceilings(config)
+    print(table('Success rates of fixed policies (10,000 trials each; random: 20,000)',
+                ['world', *ceilings['vicinity']],
+                [[w, *e.values()] for w, e in ceilings.items()]))
     rows = []
     for name, e in summary['algorithms'].items():
         c = e['curve']
-        at = {t: i for i, t in enumerate(c['trials'])}
-        rows.append([name, e['trials_to_80'], e['trials_to_90'],
-                     c['success_median'][at[10]] if 10 in at else '',
-                     c['success_median'][at[15]] if 15 in at else '',
-                     e['trials_to_95_median'], c['success_mean'][-1],
-                     e['seconds_per_run'], PAPER.get(name, '')])
-    print(table(f'Fig. 5 reproduction: {config.seeds} seeds x {config.trials} trials, '
-                f'ceiling {ceiling}', ['algorithm', 'trials to 80% (mean)', 'to 90%',
-                                       'median after 10', 'median after 15',
-                                       'trials to 95% (median)', 'final mean',
-                                       's per run', 'paper'], rows))
+        at = dict(zip(c['trials'], c['success_mean']))
+        rows.append([e['label'], e['trials_to_80'] or 'never',
+                     e['trials_to_80_sustained'] or 'never', e['trials_to_90'] or 'never',
+                     at.get(100, ''), c['success_mean'][-1], e['seconds_per_run'],
+                     PAPER.get(name, '')])
+    print(table(f'Fig. 5 reproduction on the Fig. 5 world: {config.seeds} seeds x '
+                f'{config.trials} trials', ['learner', 'first 80% (mean)', '80% sustained',
+                                            'first 90%', 'mean at 100', 'final mean',
+                                            's per run', 'paper'], rows))
     print(table('Reproduction wall time', ['measure', 's', 'target'], [
-        ['6 algorithms x seeds x trials, all cores', wall, '< 180 (full run)']]))
+        ['6 learners x seeds x trials, all cores', wall, '< 120 (full run)']]))
     path = write('learning', {
         'lstdq_ms': 1e3 * one, 'lspi_iteration_ms': 1e3 * per_iteration,
-        'reproduction_wall_s': wall, 'seeds': config.seeds, 'trials': config.trials,
-        'ceiling': ceiling, 'algorithms': {
-            name: {k: e[k] for k in ('trials_to_80', 'trials_to_90')}
-            for name, e in summary['algorithms'].items()}})
+        'reproduction_wall_s': wall, 'config': dataclasses.asdict(config),
+        'ceilings': ceilings, 'summary': summary})
     print(f'wrote {path}')
 
 
