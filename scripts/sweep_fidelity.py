@@ -29,7 +29,9 @@ def plot(rows: list[dict], algorithms: tuple[str, ...], path: pathlib.Path,
          caption: str) -> None:
     """One panel per axis: mean success at the row's trial per learner against the setting.
 
-    A filled marker where the paper's ordering holds at that point, an open one where it breaks.
+    A filled marker where Q-learning is below every Dyna learner at that point (the ordering's
+    coarse part), an open one where it is not; a cross above the point where the full ordering
+    holds too.
     """
     import matplotlib
     matplotlib.use('Agg')
@@ -46,7 +48,10 @@ def plot(rows: list[dict], algorithms: tuple[str, ...], path: pathlib.Path,
             line, = ax.plot(x, y, label=label(name), linewidth=1.2)
             for xi, yi, r in zip(x, y, chosen):
                 ax.plot([xi], [yi], 'o', color=line.get_color(), markersize=5,
-                        markerfacecolor=line.get_color() if r['ordering_holds'] else 'white')
+                        markerfacecolor=line.get_color() if r['q_learning_last'] else 'white')
+        for xi, r in zip(x, chosen):
+            if r['ordering_holds']:
+                ax.plot([xi], [97], 'kx', markersize=6)
         ax.set_xticks(list(x), [p.value + (' *' if p.base else '') for p in points],
                       fontsize=8)
         ax.set_title(axis, fontsize=9)
@@ -73,7 +78,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--scheduler', help='Dask scheduler address (tcp://HOST:PORT)')
     p.add_argument('--out', default=str(ROOT / 'results' / 'fidelity'), help='output folder')
     p.add_argument('--plot', default=str(ROOT / 'docs' / 'fidelity.png'), help='plot file')
+    p.add_argument('--replot', action='store_true',
+                   help='only redraw the plot from the sweep.json in --out')
     args = p.parse_args(argv)
+    out = pathlib.Path(args.out)
+    if args.replot:
+        record = json.loads((out / 'sweep.json').read_text())
+        plot(record['rows'], TABULAR_ALGORITHMS, pathlib.Path(args.plot), record['caption'])
+        print(f'wrote {args.plot}')
+        return 0
     base = ExperimentConfig(algorithms=TABULAR_ALGORITHMS, seeds=args.seeds,
                             trials=args.trials, eval_every=args.eval_every,
                             eval_trials=args.eval_trials)
@@ -85,20 +98,21 @@ def main(argv: list[str] | None = None) -> int:
 
     rows = run_sweep(base, settings(), args.at_trial, args.jobs, args.scheduler, progress)
     wall = time.perf_counter() - started
-    out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    record = {'config': dataclasses.asdict(base), 'wall_seconds': wall, 'rows': rows}
-    (out / 'sweep.json').write_text(json.dumps(record, indent=1, default=float) + '\n')
     caption = (f'Each panel changes one thing of the Fig. 5 world (* its own value); '
                f'{args.seeds} seeds per learner and point, {args.trials} learning trials, a '
-               f'greedy evaluation of {args.eval_trials} trials every {args.eval_every}; filled '
-               f"marker: the paper's ordering (Q-learning < Dyna-Q <= +PS <= +PS+DE) holds "
-               f'at trial {args.at_trial}, open: it breaks. scripts/sweep_fidelity.py')
+               f'greedy evaluation of {args.eval_trials} trials every {args.eval_every}. Filled '
+               f'marker: Q-learning below every Dyna learner at trial {args.at_trial}, open: '
+               f"not; x: the paper's full ordering (Q-learning < Dyna-Q <= +PS <= +PS+DE) "
+               f'holds. scripts/sweep_fidelity.py')
+    record = {'config': dataclasses.asdict(base), 'wall_seconds': wall, 'caption': caption,
+              'rows': rows}
+    (out / 'sweep.json').write_text(json.dumps(record, indent=1, default=float) + '\n')
     plot(rows, TABULAR_ALGORITHMS, pathlib.Path(args.plot), caption)
     for r in rows:
         at = ' '.join(f'{r["success_at"][a]:.2f}' for a in TABULAR_ALGORITHMS)
-        print(f'{r["axis"]:<30} {r["value"]:<12} {at}  ordering '
-              f'{"holds" if r["ordering_holds"] else "breaks"}')
+        print(f'{r["axis"]:<30} {r["value"]:<12} {at}  Q-learning last '
+              f'{r["q_learning_last"]}, full ordering {r["ordering_holds"]}')
     print(f'wall {wall:.0f} s; wrote {out / "sweep.json"} and {args.plot}')
     return 0
 

@@ -98,13 +98,15 @@ def ceilings_table(ceilings: dict[str, dict[str, float]]) -> str:
 def sweep_table(sweep: dict[str, Any]) -> str:
     names = TABULAR_ALGORITHMS
     head = ['axis', 'value', *[f'{label(n)} at {sweep["rows"][0]["at_trial"]}' for n in names],
-            *[f'{label(n)} 80% sustained' for n in names], 'ordering at 100']
+            *[f'{label(n)} 80% sustained' for n in names], 'Q-learning last',
+            'full ordering']
     lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
     for r in sweep['rows']:
         lines.append('| ' + ' | '.join([
             r['axis'], r['value'], *[f'{r["success_at"][n]:.2f}' for n in names],
             *[never(r['trials_to_80_sustained'][n]) for n in names],
-            'holds' if r['ordering_holds'] else '**breaks**']) + ' |')
+            'yes' if r['q_learning_last'] else '**no**',
+            'yes' if r['ordering_holds'] else 'no']) + ' |')
     return '\n'.join(lines)
 
 

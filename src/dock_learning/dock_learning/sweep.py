@@ -5,7 +5,8 @@ start distance or bearing range, the control period, the actuation noise, the st
 reading (dock_task.task.STEP_REWARD_READINGS) or the tabular learners' learning rate. For each
 setting the same learners, seeds and protocol run; a row records, per learner, the mean
 greedy success at `at_trial` and the trials to a sustained 80%, and whether the paper's
-ordering holds there: Q-learning < Dyna-Q <= Dyna-Q+PS <= Dyna-Q+PS+DE.
+ordering holds there: in full (Q-learning < Dyna-Q <= Dyna-Q+PS <= Dyna-Q+PS+DE) and in its
+coarse part (Q-learning below every Dyna learner).
 
 Every (setting, learner, seed group) is one task of experiment.run_tasks, so a sweep runs on
 the local process pool or, given a scheduler address, on a Dask cluster, with the same results.
@@ -20,7 +21,7 @@ from dock_learning.algorithms import TABULAR_ALGORITHMS
 from dock_learning.experiment import (ExperimentConfig, experiment_tasks, run_tasks,
                                       summarize)
 
-__all__ = ['AXES', 'Setting', 'ordering_holds', 'run_sweep', 'settings']
+__all__ = ['AXES', 'Setting', 'ordering_holds', 'q_learning_last', 'run_sweep', 'settings']
 
 
 @dataclasses.dataclass(frozen=True)
@@ -97,6 +98,12 @@ def ordering_holds(means: dict[str, float], order: Sequence[str] = TABULAR_ALGOR
     return values[0] < values[1] and all(x <= y for x, y in zip(values[1:], values[2:]))
 
 
+def q_learning_last(means: dict[str, float], order: Sequence[str] = TABULAR_ALGORITHMS
+                    ) -> bool:
+    """The ordering's coarse part: the model-free learner below every model-based one."""
+    return all(means[order[0]] < means[a] for a in order[1:])
+
+
 def run_sweep(base: ExperimentConfig, points: Sequence[Setting], at_trial: int = 100,
               jobs: int | None = None, scheduler: str | None = None,
               progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
@@ -128,6 +135,8 @@ def run_sweep(base: ExperimentConfig, points: Sequence[Setting], at_trial: int =
             'final': {n: e['curve']['success_mean'][-1] for n, e in summary.items()},
             'ordering_holds': (ordering_holds(at)
                                if set(TABULAR_ALGORITHMS) <= set(at) else None),
+            'q_learning_last': (q_learning_last(at)
+                                if set(TABULAR_ALGORITHMS) <= set(at) else None),
             'runs': [dataclasses.asdict(r) for r in sorted(runs, key=lambda r: (
                 r.algorithm, r.seed))],
         })

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from dock_learning.experiment import ExperimentConfig
-from dock_learning.sweep import AXES, config_of, ordering_holds, run_sweep, settings, Setting
+from dock_learning.sweep import (AXES, config_of, ordering_holds, q_learning_last, run_sweep,
+                                 settings, Setting)
 
 
 def test_each_setting_changes_one_thing_of_the_fig5_world() -> None:
@@ -29,6 +30,8 @@ def test_ordering_is_the_papers() -> None:
     assert ordering_holds(dict(zip(names, (0.5, 0.7, 0.7, 0.8))))
     assert not ordering_holds(dict(zip(names, (0.7, 0.7, 0.8, 0.9))))
     assert not ordering_holds(dict(zip(names, (0.5, 0.8, 0.7, 0.9))))
+    assert q_learning_last(dict(zip(names, (0.5, 0.8, 0.7, 0.9))))
+    assert not q_learning_last(dict(zip(names, (0.7, 0.8, 0.7, 0.9))))
 
 
 def test_a_small_sweep_on_an_in_process_dask_cluster_equals_the_local_pool() -> None:
