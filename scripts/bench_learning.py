@@ -1,7 +1,9 @@
 """Benchmark dock_learning: LSTDQ speed, the grid-policy ceilings and the Fig. 5 reproduction.
 
-Prints Markdown tables and writes results/bench/learning.json (the reproduction's whole
-summary, which scripts/write_results.py turns into docs/results.md's tables and Fig. 5). The
+Prints Markdown tables and writes results/bench/ceilings.json (per world: the optimal policy,
+the best policy constant on each grid reading's cells, a random policy) and
+results/bench/learning.json (the reproduction's whole summary); scripts/write_results.py turns
+them into the tables and figures of docs/results.md and docs/fidelity.md. The
 reproduction is the `experiment` default: the Fig. 5 world (dock_sim preset 'vicinity'), the
 six learners of Fig. 5 x 20 seeds x 300 learning trials, a greedy evaluation of 100 trials every
 5, on every core; `--quick` runs 5 seeds x 50 trials instead.
@@ -66,22 +68,27 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--quick', action='store_true', help='5 seeds x 50 trials')
     parser.add_argument('--scheduler', help='run the reproduction on this Dask scheduler')
+    parser.add_argument('--ceilings-only', action='store_true',
+                        help='only the fixed-policy success rates (results/bench/ceilings.json)')
     args = parser.parse_args()
+    config = ExperimentConfig()
+    ceilings = world_ceilings(config)
+    print(table('Success rates of fixed policies (10,000 trials each; random: 20,000)',
+                ['world', *ceilings['vicinity']],
+                [[w, *e.values()] for w, e in ceilings.items()]))
+    print(f'wrote {write("ceilings", ceilings)}')
+    if args.ceilings_only:
+        return
     one, per_iteration = lstdq_times()
     print(table('LSTDQ, 10,000 samples x 30 features (one core)', ['measure', 'ms', 'target'], [
         ['one LSTDQ solve (Eqs. 7-8, from scratch)', 1e3 * one, ''],
         ['one LSPI iteration (policy-independent part cached)', 1e3 * per_iteration, '< 5'],
     ]))
-    config = ExperimentConfig()
     if args.quick:
         config = dataclasses.replace(config, seeds=5, trials=50)
     start = time.perf_counter()
     summary, _ = run_experiment(config, scheduler=args.scheduler)
     wall = time.perf_counter() - start
-    ceilings = world_ceilings(config)
-    print(table('Success rates of fixed policies (10,000 trials each; random: 20,000)',
-                ['world', *ceilings['vicinity']],
-                [[w, *e.values()] for w, e in ceilings.items()]))
     rows = []
     for name, e in summary['algorithms'].items():
         c = e['curve']
@@ -99,7 +106,7 @@ def main() -> None:
     path = write('learning', {
         'lstdq_ms': 1e3 * one, 'lspi_iteration_ms': 1e3 * per_iteration,
         'reproduction_wall_s': wall, 'config': dataclasses.asdict(config),
-        'ceilings': ceilings, 'summary': summary})
+        'summary': summary})
     print(f'wrote {path}')
 
 

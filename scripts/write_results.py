@@ -4,6 +4,7 @@ Nothing in those tables is typed by hand: this script replaces what stands betwe
 markers `<!-- BEGIN name -->` and `<!-- END name -->` with tables made from
 - the Fig. 5 reproduction: results/bench/learning.json (`make bench`), or an `experiment`
   summary.json given with --fig5;
+- the fixed policies' success rates per world: results/bench/ceilings.json (`make bench`);
 - the harder world: an `experiment --env-arg preset=wide` summary.json (--wide);
 - the sensitivity study: results/fidelity/sweep.json (scripts/sweep_fidelity.py, --sweep);
 and redraws docs/fig5.png and docs/fig5_wide.png from the summaries.
@@ -142,8 +143,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--fig5', default=str(ROOT / 'results' / 'bench' / 'learning.json'))
     p.add_argument('--wide', default=str(ROOT / 'results' / 'wide' / 'summary.json'))
     p.add_argument('--sweep', default=str(ROOT / 'results' / 'fidelity' / 'sweep.json'))
-    p.add_argument('--ceilings', default=str(ROOT / 'results' / 'bench' / 'learning.json'),
-                   help="a bench learning.json with the worlds' fixed-policy success rates")
+    p.add_argument('--ceilings', default=str(ROOT / 'results' / 'bench' / 'ceilings.json'),
+                   help="the bench's fixed-policy success rates per world")
     args = p.parse_args(argv)
     points = (50, 100, 200, 300)
     summary, _ = load_summary(pathlib.Path(args.fig5))
@@ -158,8 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     blocks = {}
     ceilings_path = pathlib.Path(args.ceilings)
     if ceilings_path.exists():
-        blocks['ceilings'] = ceilings_table(json.loads(ceilings_path.read_text())['results']
-                                            ['ceilings'])
+        blocks['ceilings'] = ceilings_table(json.loads(ceilings_path.read_text())['results'])
     sweep_path = pathlib.Path(args.sweep)
     if sweep_path.exists():
         blocks['sweep'] = sweep_table(json.loads(sweep_path.read_text()))
