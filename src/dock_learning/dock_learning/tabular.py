@@ -15,6 +15,7 @@ pairs of largest expected change, Dyna-Q+PS+DE acts on Q plus the bonus of Eq. 2
 from __future__ import annotations
 
 import dataclasses
+import heapq
 
 import numpy as np
 
@@ -243,15 +244,17 @@ class DynaQPS(DynaQ):
     their expected update. When an update changes V(s) = max_a Q(s, a) by delta, each
     predecessor (a pair with an observed non-terminal transition into s) is queued with
     priority gamma p(s | pair) |delta|, how much that change moves its expected target. The
-    queue is an array of priorities over pairs (0 = not queued); queueing a queued pair keeps
-    the larger priority.
+    queue holds one priority per pair (0 = not queued); queueing a queued pair keeps the
+    larger priority, and a pop takes the largest (the lowest pair among equals). It is a heap
+    of (-priority, pair) whose entries outdated by a raise are skipped when popped.
     """
 
     algorithm = 'dyna_q_ps'
 
     def __init__(self, config: DynaQPSConfig, low, high, n_actions, rng) -> None:
         super().__init__(config, low, high, n_actions, rng)
-        self.priority = np.zeros((self.grid.n_cells, n_actions))
+        self.priorities = [0.0] * (self.grid.n_cells * n_actions)
+        self.heap: list[tuple[float, int]] = []
         self.predecessor_sets: list[dict[int, None]] = [{} for _ in range(self.grid.n_cells)]
 
     def remember(self, cell: int, action: int, reward: float, next_cell: int,
@@ -264,10 +267,26 @@ class DynaQPS(DynaQ):
         """Flat pairs with an observed non-terminal transition into cell, ascending."""
         return sorted(self.predecessor_sets[cell])
 
+    @property
+    def priority(self) -> np.ndarray:
+        """The queue's priority of every pair, (cells, actions); 0 = not queued."""
+        return np.array(self.priorities).reshape(self.grid.n_cells, self.n_actions)
+
     def queue(self, flat: int, p: float) -> None:
         """Queue flat pair with priority p if p exceeds theta and its current priority."""
-        if p > self.config.theta and p > self.priority.flat[flat]:
-            self.priority.flat[flat] = p
+        if p > self.config.theta and p > self.priorities[flat]:
+            self.priorities[flat] = p
+            heapq.heappush(self.heap, (-p, flat))
+
+    def pop(self) -> int | None:
+        """Take the pair of largest priority off the queue; None if it is empty."""
+        heap, priorities = self.heap, self.priorities
+        while heap:
+            p, flat = heapq.heappop(heap)
+            if priorities[flat] == -p:
+                priorities[flat] = 0.0
+                return flat
+        return None
 
     def push_predecessors(self, cell: int, delta: float) -> None:
         """Queue the pairs leading into cell after V(cell) changed by delta."""
@@ -282,10 +301,9 @@ class DynaQPS(DynaQ):
         self.queue(cell * self.n_actions + action,
                    abs(self.expected_target(cell, action) - float(self.q[cell, action])))
         for _ in range(self.config.planning_steps):
-            flat = int(self.priority.argmax())
-            if self.priority.flat[flat] <= 0:
+            flat = self.pop()
+            if flat is None:
                 break
-            self.priority.flat[flat] = 0.0
             s, a = divmod(flat, self.n_actions)
             self.push_predecessors(s, self.model_update(s, a))
 
@@ -294,7 +312,9 @@ class DynaQPS(DynaQ):
 
     def set_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
         super().set_state_arrays(arrays)
-        self.priority = arrays['priority'].copy()
+        self.priorities = arrays['priority'].ravel().tolist()
+        self.heap = [(-p, f) for f, p in enumerate(self.priorities) if p > 0]
+        heapq.heapify(self.heap)
         self.predecessor_sets = [{} for _ in range(self.grid.n_cells)]
         for flat, nxt in self.edges:
             self.predecessor_sets[nxt][flat] = None
