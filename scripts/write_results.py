@@ -145,15 +145,22 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--sweep', default=str(ROOT / 'results' / 'fidelity' / 'sweep.json'))
     p.add_argument('--ceilings', default=str(ROOT / 'results' / 'bench' / 'ceilings.json'),
                    help="the bench's fixed-policy success rates per world")
+    p.add_argument('--extra', action='append', default=[], metavar='BLOCK=SUMMARY',
+                   help="a learner table from another experiment's summary.json into the "
+                        'block of that name in docs/results.md (repeatable)')
     args = p.parse_args(argv)
     points = (50, 100, 200, 300)
     summary, _ = load_summary(pathlib.Path(args.fig5))
     wide, _ = load_summary(pathlib.Path(args.wide))
-    fill(ROOT / 'docs' / 'results.md', {
+    blocks = {
         'fig5': learner_table(summary, points),
         'targets': targets_table(summary),
         'wide': learner_table(wide, points),
-    })
+    }
+    for item in args.extra:
+        name, _, path = item.partition('=')
+        blocks[name] = learner_table(load_summary(pathlib.Path(path))[0], points)
+    fill(ROOT / 'docs' / 'results.md', blocks)
     figure(summary, ROOT / 'docs' / 'fig5.png')
     figure(wide, ROOT / 'docs' / 'fig5_wide.png')
     blocks = {}
