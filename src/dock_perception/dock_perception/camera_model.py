@@ -26,6 +26,19 @@ DISTORTION_MODELS = {'plumb_bob': (4, 5, 8, 12, 14), 'rational_polynomial': (8, 
 _UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-12)
 
 
+def _undistort_points(pixels: np.ndarray, k: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Normalized coordinates (N, 1, 2) of pixels (N, 1, 2), iterated to _UNDISTORT_CRITERIA.
+
+    OpenCV's default of 5 iterations leaves 3e-6 of error in the normalized coordinates of
+    test_camera_model's plumb_bob camera (k1 -0.2), these criteria 2e-15. OpenCV 4 takes
+    iteration criteria only through `undistortPointsIter`; OpenCV 5 dropped that function and
+    gave `undistortPoints` a `criteria` argument instead.
+    """
+    if hasattr(cv2, 'undistortPointsIter'):
+        return cv2.undistortPointsIter(pixels, k, d, None, None, _UNDISTORT_CRITERIA)
+    return cv2.undistortPoints(pixels, k, d, None, None, None, _UNDISTORT_CRITERIA)
+
+
 @dataclasses.dataclass(frozen=True)
 class CameraModel:
     """Intrinsics and distortion of one camera, as a CameraInfo carries them."""
@@ -54,8 +67,10 @@ class CameraModel:
             raise CameraModelError(
                 f'{self.distortion_model} takes {DISTORTION_MODELS[self.distortion_model]} '
                 f'coefficients, got {d.size}')
-        if k.shape != (3, 3) or not np.all(np.isfinite(k)) or not np.all(np.isfinite(d)):
+        if k.shape != (3, 3) or not np.all(np.isfinite(k)):
             raise CameraModelError(f'K must be a finite 3x3 matrix, got {k.tolist()}')
+        if not np.all(np.isfinite(d)):
+            raise CameraModelError(f'D must be finite, got {d.tolist()}')
         if not (k[0, 0] > 0 and k[1, 1] > 0):
             raise CameraModelError(f'focal lengths must be positive, got {k[0, 0]}, {k[1, 1]}')
         if self.width <= 0 or self.height <= 0:
@@ -73,8 +88,7 @@ class CameraModel:
         pixels = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
         if self.fisheye:
             return self._fisheye_rays(pixels)
-        xy = cv2.undistortPoints(pixels.reshape(-1, 1, 2), self.k, self.d, None, None, None,
-                                 _UNDISTORT_CRITERIA).reshape(-1, 2)
+        xy = _undistort_points(pixels.reshape(-1, 1, 2), self.k, self.d).reshape(-1, 2)
         rays = np.column_stack([xy, np.ones(len(xy))])
         return rays / np.linalg.norm(rays, axis=1, keepdims=True)
 
