@@ -1,0 +1,237 @@
+"""learner_node in-process: every parameter declared with its limits, every bad value refused."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import signal
+import sys
+import time
+import types
+from typing import Any, Iterator, NamedTuple
+
+import pytest
+import rclpy
+from dock_interfaces.msg import DockObservation, Transition as TransitionMsg, \
+    TrialEvent as TrialEventMsg
+from dock_ros.params import ParamError
+from dock_ros.qos import LATCHED_QOS, TRIAL_QOS
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import Bool
+
+from dock_learning.learner_node import _signals_held, LearnerNode, NODE_PARAMS, TRIAL_PARAMS
+from dock_learning.online import Outcome, TrialConfig
+
+
+@pytest.fixture
+def context() -> Iterator[Context]:
+    """A context of the test's own."""
+    ctx = Context()
+    rclpy.init(context=ctx)
+    try:
+        yield ctx
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def learner(context: Context, **params: Any) -> LearnerNode:
+    """A LearnerNode with parameter overrides."""
+    overrides = [Parameter(name, value=value) for name, value in params.items()]
+    return LearnerNode(context=context, parameter_overrides=overrides)
+
+
+def test_every_trial_setting_is_a_described_parameter_with_limits(context: Context) -> None:
+    """Each TrialConfig field (Table IV's included) is a read-only parameter with a range."""
+    assert set(TRIAL_PARAMS) == {f.name for f in dataclasses.fields(TrialConfig)}
+    node = learner(context)
+    try:
+        for field in dataclasses.fields(TrialConfig):
+            descriptor = node.describe_parameter(field.name)
+            assert descriptor.description and descriptor.read_only, field.name
+            assert 'allowed:' in descriptor.additional_constraints, field.name
+            assert node.get_parameter(field.name).value == field.default
+        assert node.describe_parameter('algorithm').additional_constraints.startswith(
+            "allowed: one of 'lspi_plus'")
+        assert set(NODE_PARAMS) <= {name for name in node._parameters}
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.parametrize('name, value, says', [
+    ('cmd_rate_hz', 0.0, 'allowed: a finite number >= 1 <= 100'),
+    ('control_period_s', 0.0, 'allowed: a finite number >= 0.01 <= 10'),
+    ('control_period_s', -1.0, 'value: -1.0'),
+    ('restart_delay_s', -0.5, 'allowed: a finite number >= 0 <= 600'),
+    ('seed', -1, 'allowed: an integer >= 0'),
+    ('seed', 1.5, 'got 1.5; allowed: an integer'),
+    ('algorithm', 'bogus', "got 'bogus'; allowed: one of 'lspi_plus', 'lspi', 'q_learning'"),
+    ('algorithm', '', "got ''; allowed: one of 'lspi_plus'"),
+    ('obs_timeout_s', 1e9, 'allowed: a finite number > 0 <= 2'),
+    ('obs_timeout_s', float('nan'), 'value: nan'),
+    ('forward_speed_m_s', 5.0, 'allowed: a finite number > 0 <= 0.5'),
+    ('forward_speed_m_s', 5, 'got 5.0; allowed: a finite number > 0 <= 0.5'),
+    ('max_steps', 0, 'allowed: an integer >= 1'),
+    ('stamped', 1, 'got 1; allowed: true or false'),
+    ('reset', 'teleport', "got 'teleport'; allowed: one of 'wait', 'drive'"),
+    ('goal_distance_m', 3.5, 'goal_distance_m 3.5 must be below distance_limit_m 3.0')])
+def test_a_bad_value_is_refused_naming_parameter_value_and_range(context: Context, name: str,
+                                                                 value: Any, says: str) -> None:
+    """Each bad value raises ParamError with the parameter's name and what is allowed."""
+    with pytest.raises(ParamError, match=name) as refused:
+        learner(context, **{name: value})
+    assert says in str(refused.value)
+
+
+def test_an_integer_is_accepted_for_a_float_parameter(context: Context) -> None:
+    """control_period_s:=1 (an integer) is taken as 1.0, the one typing policy."""
+    node = learner(context, control_period_s=1, obs_timeout_s=1)
+    try:
+        assert node.config.control_period_s == 1.0 and node.config.obs_timeout_s == 1.0
+        assert isinstance(node.config.control_period_s, float)
+    finally:
+        node.destroy_node()
+
+
+class Status(NamedTuple):
+    """What the drive reset double returns (dock_learning.reset.ResetStatus's fields)."""
+
+    command: tuple[float, float]
+    done: bool
+    failed: str | None
+
+
+class BackOffThenGiveUp:
+    """A stand-in for DriveReset (no robot to reset here): reverses 40 ticks, then gives up."""
+
+    made: list[BackOffThenGiveUp] = []
+
+    def __init__(self, config, task, starts, rng) -> None:
+        self.begun: list = []
+        self.steps: list = []
+        BackOffThenGiveUp.made.append(self)
+
+    def begin(self, t: float, outcome) -> None:
+        self.begun.append(outcome)
+
+    def step(self, t, obs, odom, hazard) -> Status:
+        self.steps.append((obs, odom, hazard))
+        if len(self.steps) < 40:
+            return Status((-0.1, 0.0), False, None)
+        return Status((0.0, 0.0), False, 'no start found')
+
+
+class Rig:
+    """The node under test and a probe on one executor in the test's context."""
+
+    def __init__(self, context: Context, node: Node) -> None:
+        self.probe = Node('probe', context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.node = node
+        for n in (self.probe, node):
+            self.executor.add_node(n)
+
+    def spin_until(self, condition, timeout_s: float = 10.0, every=None) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while not condition() and time.monotonic() < deadline:
+            if every is not None:
+                every()
+            self.executor.spin_once(timeout_sec=0.05)
+        return condition()
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.probe.destroy_node()
+
+
+def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
+        context: Context, monkeypatch) -> None:
+    """reset:=drive: the reset's commands go out between trials, fed with odom and hazards.
+
+    When it gives up, the robot stops and a RESET_FAILED event says why.
+    """
+    fake = types.ModuleType('dock_learning.reset')
+    fake.DriveReset, fake.ResetConfig = BackOffThenGiveUp, lambda: None
+    monkeypatch.setitem(sys.modules, 'dock_learning.reset', fake)
+    node = learner(context, reset='drive', algorithm='q_learning', eval_every=0,
+                   control_period_s=0.2, cmd_rate_hz=20.0, max_decision_age_s=0.5)
+    rig = Rig(context, node)
+    try:
+        trials, commands, transitions = [], [], []
+        rig.probe.create_subscription(TrialEventMsg, 'dock/trial', trials.append, TRIAL_QOS)
+        rig.probe.create_subscription(Twist, 'cmd_vel', commands.append, 100)
+        rig.probe.create_subscription(TransitionMsg, 'dock/transition', transitions.append, 100)
+        observations = rig.probe.create_publisher(DockObservation, 'dock/observation', 10)
+        odom = rig.probe.create_publisher(Odometry, 'odom', 10)
+        bumper = rig.probe.create_publisher(Bool, 'hazard/bumper', LATCHED_QOS)
+        bumper.publish(Bool(data=True))
+        pose = Odometry()
+        pose.pose.pose.position.x, pose.pose.pose.position.y = 1.0, 2.0
+        pose.pose.pose.orientation.z, pose.pose.pose.orientation.w = math.sin(0.25), math.cos(
+            0.25)
+        distance = [1.0]
+        last = [0.0]
+
+        def publish() -> None:
+            if time.monotonic() - last[0] < 0.05:
+                return
+            last[0] = time.monotonic()
+            msg = DockObservation(visible=True, alpha=0.0, distance=distance[0])
+            msg.header.stamp = node.get_clock().now().to_msg()
+            observations.publish(msg)
+            odom.publish(pose)
+
+        assert rig.spin_until(lambda: min(p.get_subscription_count()
+                                          for p in (observations, odom, bumper)) > 0)
+        rig.spin_until(lambda: False, 0.3)
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_STARTED
+                                          for t in trials), every=publish)
+        distance[0] = 0.1
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_DOCKED
+                                          for t in trials), every=publish)
+        distance[0] = 0.5
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_RESET_FAILED
+                                          for t in trials), every=publish)
+        reset = BackOffThenGiveUp.made[-1]
+        assert reset.begun == [Outcome.DOCKED]
+        assert all(hazard == 'bumper' for _, _, hazard in reset.steps)
+        assert all(where == pytest.approx((1.0, 2.0, 0.5)) for _, where, _ in reset.steps)
+        assert any(seen is not None and seen[:2] == (True, 0.0) and seen[2] == pytest.approx(0.5)
+                   for seen, _, _ in reset.steps), 'the newest observation reaches the reset'
+        assert any(c.linear.x == -0.1 for c in commands), 'the reset drove'
+        failed = next(t for t in trials if t.outcome == TrialEventMsg.OUTCOME_RESET_FAILED)
+        assert failed.reason == 'no start found' and failed.trial == 1
+        assert rig.spin_until(lambda: len(commands) > 10 and all(
+            c.linear.x == 0.0 and c.angular.z == 0.0 for c in commands[-10:]), every=publish), \
+            'stopped after the reset gave up'
+        assert len(transitions) == node.trials.agent.steps > 0, 'none while resetting'
+    finally:
+        rig.close()
+
+
+def test_a_signal_inside_a_callback_acts_only_after_it() -> None:
+    """Ctrl-C during a callback (a sample half written) is acted on when the callback is done."""
+    order: list[str] = []
+
+    def interrupt(signum, frame) -> None:
+        order.append('handler')
+        raise KeyboardInterrupt
+
+    previous = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with _signals_held():
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(0.05)
+                order.append('callback done')
+        assert order == ['callback done', 'handler']
+        assert signal.getsignal(signal.SIGINT) is interrupt, 'the handler is back'
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
