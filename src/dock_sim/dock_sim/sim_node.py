@@ -13,7 +13,8 @@ touches it, the wheels stopped until a command moves the robot away).
 
 With robot:=serial the robot is a virtual Roomba behind a pseudo-terminal at `serial_link`,
 driven by driver_node over the Open Interface, real serial bytes included; sim_node then takes
-no cmd_vel, publishes no odometry (driver_node does) and renders the virtual Roomba's pose. That
+no cmd_vel, publishes no odometry or hazards (driver_node does, from the virtual Roomba, whose
+body the wall stops with reset:=drive) and renders the virtual Roomba's pose. That
 robot runs on the wall clock, so the real-time factor is 1 in this mode.
 """
 
@@ -144,7 +145,10 @@ class SimNode(Node):
         self.gate = CommandGate(timeout_s=p.cmd_timeout_s)
         self.roomba = None
         if p.robot == 'serial':
-            self.roomba = VirtualRoomba(link_path=p.serial_link)
+            # reset:=drive: the virtual Roomba's body is kept out of the square's wall (x = 0)
+            # and presses its bumper there, reported by driver_node.
+            self.roomba = VirtualRoomba(link_path=p.serial_link,
+                                        wall_x_m=0.0 if p.reset == 'drive' else None)
             self.roomba.set_pose(*self.robot.pose)
         self._camera_info = self.camera.camera_info()
         self._sim_ns = 0
@@ -164,10 +168,6 @@ class SimNode(Node):
         if self.roomba is not None:
             self.get_logger().info(f'virtual Roomba on {self.roomba.port}: run driver_node '
                                    f'with port:={self.roomba.port}')
-            if p.reset == 'drive':
-                self.get_logger().warning(
-                    'robot:=serial: the virtual Roomba has no wall, so with reset:=drive the '
-                    'wall is scenery only and no bump is reported')
         else:
             if p.stamped:
                 self.create_subscription(TwistStamped, 'cmd_vel',

@@ -218,3 +218,13 @@ def test_yaw_quaternion_rotates_the_x_axis_by_yaw(yaw: float) -> None:
     assert math.isclose(x * x + y * y + z * z + w * w, 1.0)
     # Rotation matrix first column of a z-only quaternion.
     assert (1 - 2 * z * z, 2 * z * w) == pytest.approx((math.cos(yaw), math.sin(yaw)))
+
+
+@pytest.mark.parametrize('reset, wall', [('drive', 0.0), ('teleport', None)])
+def test_serial_robot_gets_the_wall_with_reset_drive(rig: Rig, tmp_path, reset: str,
+                                                     wall: float | None) -> None:
+    """robot:=serial: the virtual Roomba's wall is the square's (x = 0) with reset:=drive."""
+    sim = rig.sim(robot='serial', serial_link=str(tmp_path / 'rfcomm0'), reset=reset,
+                  real_time_factor=1.0)
+    assert sim.roomba.wall_x_m == wall
+    assert sim._odom_pub is None and sim._bumper_pub is None
