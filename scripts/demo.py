@@ -44,8 +44,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         epilog='From a fresh shell: scripts/run_demo.sh [options] (or make demo ARGS="..."), '
         'which sources scripts/env.sh first.',
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument('--algorithm', default='lspi_plus',
-                        help='learner_node algorithm (dock_learning.algorithms.ALGORITHMS)')
+    parser.add_argument('--algorithm', default='lspi_plus_known_task',
+                        help='learner_node algorithm (dock_learning.algorithms.ALGORITHMS); the '
+                        "default is LSPI+ knowing the task (planning with Table IV's reward "
+                        'function); lspi_plus learns the rewards too, as the paper does, and is '
+                        'slower to learn (docs/results.md)')
     parser.add_argument('--seed', type=int, default=0,
                         help="seed of the simulator's starts and noise and of the learner")
     parser.add_argument('--real-time-factor', type=float, default=3.0,
@@ -281,8 +284,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     from dock_interfaces.msg import DockObservation, TrialEvent
     from dock_ros.qos import SENSOR_SUB_QOS, TRIAL_QOS
-    from dock_sim.bringup import (exit_on_sigterm, graph_env, next_domain_id, NodeSpec,
-                                  start_nodes, stop_all)
+    import yaml
+    from dock_sim.bringup import (exit_on_sigterm, graph_env, launch_file, next_domain_id,
+                                  NodeSpec, start_launch, start_nodes, stop_all)
     from dock_sim.ros_probe import Probe
     from dock_task.task import Control
     from geometry_msgs.msg import Twist
@@ -293,22 +297,22 @@ def main(argv: list[str] | None = None) -> int:
     out = new_run_folder(args.out, args.algorithm, args.seed)
     env = graph_env(domain)
     sim_time = {'use_sim_time': True}
-    link = out / 'virtual_roomba'
-    serial = {'robot': 'serial', 'serial_link': str(link)} if args.robot == 'serial' else {}
-    nodes = [
-        NodeSpec('dock_sim', 'sim_node', {'real_time_factor': args.real_time_factor,
-                                          'seed': args.seed, **serial}),
-        NodeSpec('dock_perception', 'perception_node', sim_time),
-        NodeSpec('dock_learning', 'learner_node', {
-            **sim_time, 'algorithm': args.algorithm, 'seed': args.seed,
-            'checkpoint_dir': str(out / 'checkpoint'), 'obs_timeout_s': 1.0,
-            'eval_every': args.eval_every, 'eval_trials': args.eval_trials,
-            'eval_first': True}),
-        NodeSpec('dock_sim', 'bag_record', {**sim_time, 'output': str(out / 'run'), 'topics': str(
-            ['dock/observation', 'cmd_vel', 'dock/trial', 'sim/ground_truth'])}),
-    ]
-    if serial:
-        nodes.append(NodeSpec('roomba_driver', 'driver_node', {'port': str(link)}))
+    serial = args.robot == 'serial'
+    # The graph is dock_bringup's launch file; the demo's own settings go in a parameter file of
+    # its run: the shipped one with the learner's evaluation schedule set.
+    launch = launch_file('serial_sim.launch.xml' if serial else 'sim.launch.xml')
+    params = yaml.safe_load((launch.parents[1] / 'config' / 'sim.yaml').read_text())
+    params['/**/learner']['ros__parameters'].update(
+        eval_every=args.eval_every, eval_trials=args.eval_trials, eval_first=True)
+    (out / 'params.yaml').write_text(yaml.safe_dump(params))
+    launch_args = {'algorithm': args.algorithm, 'seed': args.seed,
+                   'checkpoint_dir': str(out / 'checkpoint'),
+                   'params_file': str(out / 'params.yaml')}
+    launch_args.update({'serial_link': str(out / 'virtual_roomba')} if serial else
+                       {'real_time_factor': args.real_time_factor})
+    topics = ['dock/observation', 'cmd_vel', 'dock/trial', 'dock/transition', 'sim/ground_truth']
+    nodes = [NodeSpec('dock_sim', 'bag_record',
+                      {**sim_time, 'output': str(out / 'run'), 'topics': str(topics)})]
     if args.foxglove is not None:
         nodes.append(NodeSpec('dock_viz', 'foxglove_node', {**sim_time, 'port': args.foxglove}))
     pace = 'real time, through driver_node and a virtual Roomba' if serial else \
@@ -318,7 +322,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.foxglove is not None:
         print(f'make demo: Foxglove: open ws://localhost:{args.foxglove} and import '
               'src/dock_viz/config/dock.foxglove-layout.json', flush=True)
-    processes = start_nodes(nodes, env, out)
+    processes, _ = start_launch(launch, launch_args, env, out)
+    processes += start_nodes(nodes, env, out)
     probe = Probe(domain, 'demo_monitor', use_sim_time=True)
     monitor = Monitor(args.eval_trials, Control().control_period_s)
 
