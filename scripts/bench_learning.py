@@ -5,8 +5,9 @@ the best policy constant on each grid reading's cells, a random policy) and
 results/bench/learning.json (the reproduction's whole summary); scripts/write_results.py turns
 them into the tables and figures of docs/results.md and docs/fidelity.md. The
 reproduction is the `experiment` default: the Fig. 5 world (dock_sim preset 'vicinity'), the
-six learners of Fig. 5 x 20 seeds x 300 learning trials, a greedy evaluation of 100 trials every
-5, on every core; `--quick` runs 5 seeds x 50 trials instead.
+six learners of Fig. 5 and LSPI+ knowing the task (a row of its own) x 20 seeds x 300
+learning trials, a greedy evaluation of 100 trials every 5, on every core; `--quick` runs
+5 seeds x 50 trials instead.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import dock_learning  # noqa: F401  (first: it keeps BLAS single-threaded, befor
 import numpy as np
 
 from benchlib import median_time, table, write
+from dock_learning.algorithms import PAPER_ALGORITHMS
 from dock_learning.experiment import ExperimentConfig, load_factory, run_experiment
 from dock_learning.lstdq import lspi, lstdq
 from dock_sim.ceiling import ceiling, evaluate_policy, grid_ceiling, random_policy
@@ -71,7 +73,8 @@ def main() -> None:
     parser.add_argument('--ceilings-only', action='store_true',
                         help='only the fixed-policy success rates (results/bench/ceilings.json)')
     args = parser.parse_args()
-    config = ExperimentConfig()
+    # The paper's six, and LSPI+ given the task's reward function as a row of its own.
+    config = ExperimentConfig(algorithms=(*PAPER_ALGORITHMS, 'lspi_plus_known_task'))
     ceilings = world_ceilings(config)
     print(table('Success rates of fixed policies (10,000 trials each; random: 20,000)',
                 ['world', *ceilings['vicinity']],
@@ -102,7 +105,8 @@ def main() -> None:
                                             'first 90%', 'mean at 100', 'final mean',
                                             's per run', 'paper'], rows))
     print(table('Reproduction wall time', ['measure', 's', 'target'], [
-        ['6 learners x seeds x trials, all cores', wall, '< 120 (full run)']]))
+        [f'{len(config.algorithms)} learners x seeds x trials, all cores', wall,
+         '< 120 (full run)']]))
     path = write('learning', {
         'lstdq_ms': 1e3 * one, 'lspi_iteration_ms': 1e3 * per_iteration,
         'reproduction_wall_s': wall, 'config': dataclasses.asdict(config),
