@@ -39,6 +39,7 @@ from dock_ros.params import declare_params, Param, ParamError
 from dock_ros.qos import LATCHED_QOS, SENSOR_SUB_QOS, TRIAL_QOS
 from dock_ros.run import run_node
 from dock_task.starts import START_PRESETS
+from dock_task.task import STEP_REWARD_READINGS
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
@@ -90,6 +91,9 @@ TRIAL_PARAMS: dict[str, tuple[str, dict[str, Any]]] = {
     'fail_reward': ('Reward on leaving the state space or arriving off the goal bearing.',
                     _REWARD),
     'step_reward': ('Reward of every other decision.', _REWARD),
+    'step_reward_reading': ("Table IV's step reward: 'constant' (step_reward each decision) or "
+                            "'steps_to_go' (times the share of the distance still to go).",
+                            {'choices': STEP_REWARD_READINGS}),
     'forward_speed_m_s': ('Constant forward speed while docking (a Roomba drives at most '
                           '0.5 m/s).', {**_POSITIVE, 'high': 0.5}),
     'turn_rate_deg_s': ("Rotational velocity of either action (Table IV's Vr).",
@@ -111,6 +115,8 @@ TRIAL_PARAMS: dict[str, tuple[str, dict[str, Any]]] = {
     'eval_every': ('After this many learning trials, run evaluation trials (0: never).',
                    {'low': 0, 'high': 100000}),
     'eval_trials': ('Greedy trials per evaluation.', {'low': 0, 'high': 100000}),
+    'eval_first': ('Evaluate the untrained agent before the first learning trial (the '
+                   '0-trial point of a learning curve).', {'choices': (False, True)}),
 }
 """TrialConfig's fields as parameters: description and allowed range (defaults: TrialConfig's)."""
 

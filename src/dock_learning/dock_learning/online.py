@@ -456,8 +456,9 @@ class OnlineTrials:
             self._lost = 0
             obs = np.array([self._obs.alpha, self._obs.distance])
             self._steps += 1
-            events += self._learn(t, obs, c.step_reward, False, self._steps >= c.max_steps)
-            self._return += c.step_reward
+            reward = c.step_reward_at(self._obs.distance)
+            events += self._learn(t, obs, reward, False, self._steps >= c.max_steps)
+            self._return += reward
             if self._steps >= c.max_steps:
                 return events + self._end(t, Outcome.TIMED_OUT, None, obs, terminated=False)
             self._act(obs)

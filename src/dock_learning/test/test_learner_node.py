@@ -70,7 +70,7 @@ def test_every_trial_setting_is_a_described_parameter_with_limits(context: Conte
     ('restart_delay_s', -0.5, 'allowed: a finite number >= 0 <= 600'),
     ('seed', -1, 'allowed: an integer >= 0'),
     ('seed', 1.5, 'got 1.5; allowed: an integer'),
-    ('algorithm', 'bogus', "got 'bogus'; allowed: one of 'lspi_plus', 'lspi', 'q_learning'"),
+    ('algorithm', 'bogus', "got 'bogus'; allowed: one of 'lspi_plus', 'lspi_plus_known_task', 'lspi'"),
     ('algorithm', '', "got ''; allowed: one of 'lspi_plus'"),
     ('obs_timeout_s', 1e9, 'allowed: a finite number > 0 <= 2'),
     ('obs_timeout_s', float('nan'), 'value: nan'),
