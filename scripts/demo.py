@@ -243,6 +243,7 @@ def write_curve(out: pathlib.Path, monitor: Monitor, args: argparse.Namespace) -
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+    from dock_learning.algorithms import label
 
     with open(out / 'curve.csv', 'w', newline='') as f:
         writer = csv.writer(f)
@@ -259,7 +260,7 @@ def write_curve(out: pathlib.Path, monitor: Monitor, args: argparse.Namespace) -
     if monitor.curve:
         x, y = zip(*monitor.curve)
         ax.plot(x, [100 * v for v in y], 'o-', color='C0', linewidth=2,
-                label=f'{args.algorithm}: greedy evaluation ({args.eval_trials} trials)')
+                label=f'{label(args.algorithm)}: greedy evaluation ({args.eval_trials} trials)')
         for xi, yi in monitor.curve:
             ax.annotate(f'{100 * yi:.0f}%', (xi, 100 * yi), textcoords='offset points',
                         xytext=(0, 7), ha='center', fontsize=8)
@@ -270,8 +271,8 @@ def write_curve(out: pathlib.Path, monitor: Monitor, args: argparse.Namespace) -
     ax.set_ylim(-3, 112)
     ax.set_xlabel('learning trials')
     ax.set_ylabel('successful docking (%)')
-    ax.set_title(f'make demo: {args.algorithm} learning online over DDS (seed {args.seed})',
-                 fontsize=10)
+    ax.set_title(f'make demo: {label(args.algorithm)} learning online over DDS '
+                 f'(seed {args.seed})', fontsize=10)
     # Below the axes, so that it never covers a curve.
     ax.legend(loc='upper center', bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=8,
               frameon=False)
