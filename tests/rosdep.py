@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pathlib
 
-__all__ = ['MODULE_KEYS', 'PIP_ONLY', 'ROSDEP_KEYS']
+__all__ = ['MODULE_KEYS', 'PIP_ONLY', 'PIP_PACKAGES', 'ROSDEP_KEYS']
 
 # tests/data/rosdep-keys.txt: rosdistro's keys for Jazzy (its header says which commit).
 ROSDEP_KEYS = frozenset(
@@ -42,3 +42,8 @@ PIP_ONLY = {
 }
 """Modules with no rosdep key: imported only where an optional feature needs them (inside the
 function that uses them), installed with pip (the README says which)."""
+
+PIP_PACKAGES = {'dock_viz': {'foxglove'}}
+"""Packages whose whole purpose needs a pip-only module (foxglove_node is the Foxglove SDK's
+server): they import it at module level, and the README says to install it with pip or to skip
+the package (`colcon build --packages-skip dock_viz`)."""

@@ -9,7 +9,7 @@ import xml.etree.ElementTree as ElementTree
 
 import pytest
 
-from rosdep import MODULE_KEYS, PIP_ONLY, ROSDEP_KEYS
+from rosdep import MODULE_KEYS, PIP_ONLY, PIP_PACKAGES, ROSDEP_KEYS
 
 SRC = pathlib.Path(__file__).resolve().parents[1] / 'src'
 PACKAGES = {p.parent.name: p for p in SRC.glob('*/package.xml')}
@@ -71,7 +71,7 @@ def test_every_imported_module_is_declared(package: str) -> None:
                     continue
                 if module in PIP_ONLY or (module == 'dock_sim' and package in ROBOT_SIDE
                                           and folder.name != 'test'):
-                    if module in top:
+                    if module in top and module not in PIP_PACKAGES.get(package, ()):
                         problems.append(f'{path.name}: {module} must be imported where it is '
                                         'used, not at module level')
                     continue

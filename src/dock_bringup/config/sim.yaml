@@ -12,7 +12,8 @@
     square_size_m: 0.2
 /**/learner:
   ros__parameters:
-    # On sim time a loaded machine can stretch the gap between frames past 0.5 s.
-    obs_timeout_s: 1.0
+    # On sim time (3x real time in make demo) a loaded machine stretches the gap between
+    # an image and its observation: 2 simulated seconds are 0.67 s of wall time there.
+    obs_timeout_s: 2.0
     eval_every: 5
     eval_trials: 10
