@@ -192,7 +192,10 @@ def test_latched_topics_and_trials_from_before_the_recording_are_kept(
     replay = graph.start('dock_sim', 'bag_replay', params={
         'bag': str(bag), 'wait_for_subscribers_s': 2.0})
     graph.spin_until(lambda: 'publishing anyway' in replay.log(), 15.0, 'the wait to end')
-    assert "waiting up to 2 s for a subscriber on each of ['/docked']" in replay.log()
+    # At the start the probe's dock/trial subscription may not be discovered yet; by the end of
+    # the wait only /docked has none.
+    assert 'waiting up to 2 s for a subscriber on each of' in replay.log()
+    assert "no subscriber on ['/docked'] after 2 s: publishing anyway" in replay.log()
     graph.spin_for(0.5)  # the latched value is published now, before anyone listens
     (info,) = graph.node.get_publishers_info_by_topic('/docked')
     assert info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL

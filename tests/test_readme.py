@@ -194,4 +194,4 @@ def test_demo_help_works_from_a_fresh_shell() -> None:
                                 timeout=60)
         assert result.returncode == 0, result.stderr
         text = ' '.join(result.stdout.split())
-        assert '--algorithm' in text and '(default: lspi_plus)' in text
+        assert '--algorithm' in text and '(default: lspi_plus_known_task)' in text

@@ -195,7 +195,7 @@ def test_installed_executable_runs(tmp_path) -> None:
          '--no-plot'], capture_output=True, text=True, env=env, timeout=120)
     assert result.returncode == 0, result.stderr
     check_summary(tmp_path / 'summary.json', ['q_learning'], 2)
-    assert 'q_learning' in result.stdout
+    assert 'Q-learning' in result.stdout
 
 
 def test_the_runner_gives_the_envs_reward_model_to_the_learners_that_take_it(

@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 
 from dock_task.robot import ROBOT
+from dock_task.task import TaskConfig
 
 from dock_viz.topdown import Pose2D
 
@@ -36,7 +37,7 @@ class FrameInfo(NamedTuple):
     distance_m: float
     action: str
     outcome: str = ''
-    goal_distance_m: float = 0.18
+    goal_distance_m: float = TaskConfig().goal_distance_m
 
 
 def annotate(bgr: np.ndarray, info: FrameInfo, path: Sequence[Pose2D], inset_px: int = 200,
