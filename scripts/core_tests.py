@@ -26,9 +26,17 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 ROS_MODULES = {'ament_index_python', 'builtin_interfaces', 'dock_ros', 'launch', 'launch_ros',
                'rcl_interfaces', 'rclpy', 'rosidl_runtime_py', 'tf2_ros'}
 ROS_SUFFIXES = ('_msgs', '_srvs', '_interfaces')
+PIP_ONLY = {'dask', 'distributed', 'foxglove', 'mcap', 'mcap_ros2', 'websockets'}
+"""Optional pip-only packages (no apt package on Ubuntu 24.04): a test file importing one at
+module level is left out like a ROS one; the stock leg pins Ubuntu's own packages."""
 DESELECTED = {
     'src/dock_learning/test/test_experiment.py::test_installed_executable_runs':
         "runs install/'s experiment, whose entry point is registered for the build's Python",
+    'src/dock_learning/test/test_experiment.py::test_a_dask_cluster_gives_the_local_pools_results':
+        'needs dask[distributed], a pip-only option',
+    'src/dock_learning/test/test_sweep.py::'
+    'test_a_small_sweep_on_an_in_process_dask_cluster_equals_the_local_pool':
+        'needs dask[distributed], a pip-only option',
 }
 
 
@@ -50,7 +58,7 @@ def _module_level_imports(path: pathlib.Path) -> list[str]:
 
 def _is_ros(module: str) -> bool:
     top = module.split('.')[0]
-    return top in ROS_MODULES or top.endswith(ROS_SUFFIXES)
+    return top in ROS_MODULES or top in PIP_ONLY or top.endswith(ROS_SUFFIXES)
 
 
 def _project_file(module: str, search: list[pathlib.Path]) -> pathlib.Path | None:
