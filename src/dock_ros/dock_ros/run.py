@@ -2,33 +2,28 @@
 
 rclpy's own signal handler shuts the context down as soon as Ctrl-C or SIGTERM arrives, before
 a `finally` can publish anything, so a node that commanded motion could not send its stop.
-`run_node` installs its own handlers instead: the signal ends the spin, the node's `on_exit()`
-runs while the context is still valid (a zero `cmd_vel`, flushed), then the node is destroyed
-and the context shut down. The same happens when a callback raises (the exception is logged
-and the exit code is 1) and on an external shutdown request.
+`run_node` installs its own handlers instead: a signal only asks the spin loop to end (raising
+from the handler could land inside rclpy's C++ calls and surface as a RuntimeError), the loop
+ends within one 0.1 s wait, the node's `on_exit()` runs while the context is still valid (a zero
+`cmd_vel`, flushed), then the node is destroyed and the context shut down. The same happens when
+a callback raises (the exception propagates: exit code 1) and on an external shutdown request.
 """
 
 from __future__ import annotations
 
 import signal
 import sys
+import threading
 from typing import Callable, Sequence
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from dock_ros.params import ParamError
 
 __all__ = ['run_node']
-
-
-def _raise_interrupt(signum: int, frame: object) -> None:
-    # Later signals are ignored: on_exit() must be allowed to finish its stop.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    raise KeyboardInterrupt
 
 
 def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None, *,
@@ -40,24 +35,30 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None, *,
     line `cannot start: ...` and exit code 2.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, _raise_interrupt)
-    signal.signal(signal.SIGTERM, _raise_interrupt)
+    stop = threading.Event()
+
+    def request_stop(signum: int, frame: object) -> None:
+        stop.set()
+
+    signal.signal(signal.SIGINT, request_stop)
+    signal.signal(signal.SIGTERM, request_stop)
     try:
         node = factory()
     except (ParamError, *refusals) as exc:
         rclpy.logging.get_logger(name).fatal(f'cannot start: {exc}')
         rclpy.try_shutdown()
         sys.exit(2)
-    except KeyboardInterrupt:
-        rclpy.try_shutdown()
-        return
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        while not stop.is_set() and rclpy.ok(context=node.context):
+            executor.spin_once(timeout_sec=0.1)
+    except ExternalShutdownException:
         pass
     finally:
         on_exit = getattr(node, 'on_exit', None)
         if on_exit is not None:
             on_exit()
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
