@@ -35,6 +35,8 @@ GIF_FRAMES = 40
 """Frames of the GIF at most (the last one, the outcome, held for 2 s)."""
 GIF_MAX_BYTES = 1_900_000
 """The GIF's size limit: fewer frames until it fits."""
+CHECK_TRIALS = 500
+"""dock_sim trials of the offline check (online agent against bag_learn on the run's bag)."""
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -54,8 +56,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument('--real-time-factor', type=float, default=3.0,
                         help='simulated seconds per wall second (kinematic robot only)')
     parser.add_argument('--budget', type=int, default=60, help='learning trials at most')
-    parser.add_argument('--target', type=float, default=0.9,
-                        help='stop when an evaluation reaches this greedy success')
+    parser.add_argument('--target', type=float, default=0.8,
+                        help='stop when an evaluation reaches this greedy success (the '
+                        "paper's Fig. 5 threshold)")
     parser.add_argument('--eval-every', type=int, default=5,
                         help='learning trials between two evaluations')
     parser.add_argument('--eval-trials', type=int, default=10,
@@ -281,6 +284,32 @@ def write_curve(out: pathlib.Path, monitor: Monitor, args: argparse.Namespace) -
     plt.close(fig)
 
 
+def offline_check(out: pathlib.Path, args: argparse.Namespace) -> dict:
+    """The online agent beside the same learner taught this run's bag, both in dock_sim.
+
+    bag_learn's route (dock_learning.bag_transitions.learn_from_bag) on the run's bag, with the
+    same algorithm and seed, against the learner's own checkpoint: both greedy on the same
+    CHECK_TRIALS starts of sim_node's world. Also counts the bag's learning trials against the
+    learner's.
+    """
+    from dock_learning.algorithms import load_agent
+    from dock_learning.bag_transitions import learn_from_bag
+    from dock_learning.experiment import evaluate
+    from dock_sim import make_env
+    from dock_task.task import TaskConfig
+
+    online = load_agent(out / 'checkpoint' / 'agent.npz', TaskConfig().reward_model)
+    offline, contents = learn_from_bag(out / 'run', args.algorithm, args.seed)
+    env = make_env(seed=args.seed)
+    online_s, offline_s = (float(evaluate(env, agent, CHECK_TRIALS, args.seed + 1,
+                                          env.config.max_steps)[0])
+                           for agent in (online, offline))
+    return {'online_greedy_success': online_s, 'bag_learn_greedy_success': offline_s,
+            'ratio': offline_s / online_s if online_s else None, 'trials': CHECK_TRIALS,
+            'bag_learning_trials': sum(contents.outcomes['learning'].values()),
+            'bag_transitions': len(contents.transitions)}
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     from dock_interfaces.msg import DockObservation, TrialEvent
@@ -362,10 +391,18 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.monotonic() - start
     write_curve(out, monitor, args)
     gif_frames = write_gif(out / 'docking.gif', monitor.best_gif) if monitor.best_gif else 0
+    check = offline_check(out, args) if monitor.learning_done else None
+    if check:
+        print(f"make demo: in dock_sim ({CHECK_TRIALS} greedy trials) the online agent docks "
+              f"{check['online_greedy_success']:.3f}; bag_learn on this run's bag "
+              f"({check['bag_learning_trials']} of {monitor.learning_done} learning trials, "
+              f"{check['bag_transitions']} transitions) docks "
+              f"{check['bag_learn_greedy_success']:.3f}", flush=True)
     summary = {'algorithm': args.algorithm, 'seed': args.seed, 'target': args.target,
                'reached': reached, 'learning_trials': monitor.learning_done,
                'wall_time_s': round(wall, 1), 'real_time_factor': args.real_time_factor,
                'robot': args.robot, 'ros_domain_id': domain, 'gif_frames': gif_frames,
+               'offline_check': check,
                'curve': [{'learning_trials': n, 'greedy_success': s}
                          for n, s in monitor.curve]}
     (out / 'summary.json').write_text(json.dumps(summary, indent=2))
