@@ -3,18 +3,18 @@
 from __future__ import annotations
 
 import importlib
-import math
 from typing import Any
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from dock_interfaces.msg import DockObservation
+from dock_ros.geometry import quaternion_from_yaw
 from geometry_msgs.msg import Quaternion, TransformStamped, Twist
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import CameraInfo, Image
 
 __all__ = ['camera_info_msg', 'image_msg', 'message_class', 'observation_msg', 'odometry_msg',
-           'transform_msg', 'twist_command', 'yaw_quaternion']
+           'transform_msg', 'twist_command']
 
 
 def _diagonal(values: tuple[float, ...]) -> list[float]:
@@ -82,13 +82,8 @@ def message_class(msgtype: str) -> type:
     return getattr(importlib.import_module(f'{package}.{kind}'), name)
 
 
-def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
-    """The unit quaternion (x, y, z, w) of a rotation by yaw about z."""
-    return 0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)
-
-
 def _quaternion(yaw: float) -> Quaternion:
-    x, y, z, w = yaw_quaternion(yaw)
+    x, y, z, w = quaternion_from_yaw(yaw)
     return Quaternion(x=x, y=y, z=z, w=w)
 
 

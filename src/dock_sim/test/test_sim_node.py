@@ -24,7 +24,6 @@ from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import Bool
 
 from dock_sim.bringup import next_domain_id
-from dock_sim.ros_conversions import yaw_quaternion
 from dock_sim.sim_node import SimNode
 
 FAST = {'real_time_factor': 20.0, 'noise_std': 0.0, 'seed': 3}
@@ -209,15 +208,6 @@ def test_webcam_camera_info_is_plumb_bob(rig: Rig) -> None:
     assert rig.spin_until(lambda: info)
     assert info[0].distortion_model == 'plumb_bob' and len(info[0].d) == 5
     assert info[0].k[0] == pytest.approx(502.0)
-
-
-@pytest.mark.parametrize('yaw', [0.0, 1.0, -2.5, math.pi])
-def test_yaw_quaternion_rotates_the_x_axis_by_yaw(yaw: float) -> None:
-    """The quaternion of yaw turns (1, 0, 0) into (cos yaw, sin yaw, 0), unit length."""
-    x, y, z, w = yaw_quaternion(yaw)
-    assert math.isclose(x * x + y * y + z * z + w * w, 1.0)
-    # Rotation matrix first column of a z-only quaternion.
-    assert (1 - 2 * z * z, 2 * z * w) == pytest.approx((math.cos(yaw), math.sin(yaw)))
 
 
 @pytest.mark.parametrize('reset, wall', [('drive', 0.0), ('teleport', None)])

@@ -7,6 +7,7 @@ import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from dock_ros.geometry import quaternion_from_yaw
 from dock_ros.params import declare_params, Param
 from dock_ros.qos import LATCHED_QOS, SENSOR_PUB_QOS
 from dock_ros.run import run_node
@@ -22,7 +23,7 @@ from roomba_driver import oi
 from roomba_driver.driver import (DriverConfig, LinkState, MODES, RoombaDriver, TURN_MODES,
                                   USABLE_BAUDS)
 from roomba_driver.kinematics import (covariance_6x6, odom_transform, OdometryStep,
-                                      PLANAR_VARIANCE, quaternion_from_yaw)
+                                      PLANAR_VARIANCE)
 from roomba_driver.kinematics import Odometry as WheelOdometry
 
 POLL_PERIOD_S = 0.005

@@ -11,6 +11,7 @@ import collections
 import math
 from typing import NamedTuple
 
+from dock_ros.geometry import quaternion_from_yaw
 from dock_task.robot import ROBOT
 
 WHEELBASE_M = ROBOT.wheelbase_m
@@ -162,16 +163,6 @@ def encoder_delta(previous: int, current: int) -> int:
     """Counts moved between two 16-bit encoder readings, across the wrap-around."""
     delta = (current - previous) % ENCODER_MODULUS
     return delta - ENCODER_MODULUS if delta >= ENCODER_MODULUS // 2 else delta
-
-
-def quaternion_from_yaw(yaw_rad: float) -> tuple[float, float, float, float]:
-    """The unit quaternion (x, y, z, w) of a rotation by yaw_rad about z."""
-    return (0.0, 0.0, math.sin(yaw_rad / 2.0), math.cos(yaw_rad / 2.0))
-
-
-def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
-    """The rotation about z of a quaternion (x, y, z, w), in (-pi, pi]."""
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def odom_transform(pose: Pose2D) -> Transform:

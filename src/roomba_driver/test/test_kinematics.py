@@ -9,9 +9,8 @@ import pytest
 
 from roomba_driver.kinematics import (check_command, COUNTS_PER_REV, covariance_6x6,
                                       encoder_delta, MAX_TURN_RATE_RAD_S, odom_transform,
-                                      Odometry, Pose2D, quantise, quaternion_from_yaw,
-                                      twist_to_wheels, WheelDither, WheelSpeeds,
-                                      yaw_from_quaternion)
+                                      Odometry, Pose2D, quantise,
+                                      twist_to_wheels, WheelDither, WheelSpeeds)
 
 WHEEL_CIRCUMFERENCE_M = math.pi * 0.072
 
@@ -163,15 +162,6 @@ def test_dither_reset_forgets_the_carried_error() -> None:
     dither.next(WheelSpeeds(100, 100))
     dither.reset()
     assert dither.next(WheelSpeeds(100, 100)) == first == WheelSpeeds(114, 114)
-
-
-@pytest.mark.parametrize('yaw', [0.0, 0.3, -1.2, math.pi / 2, 3.1, -3.1])
-def test_quaternion_from_yaw_round_trips(yaw: float) -> None:
-    """The quaternion is a unit rotation about z that gives the yaw back."""
-    x, y, z, w = quaternion_from_yaw(yaw)
-    assert (x, y) == (0.0, 0.0)
-    assert x * x + y * y + z * z + w * w == pytest.approx(1.0)
-    assert yaw_from_quaternion(x, y, z, w) == pytest.approx(yaw)
 
 
 def test_odom_transform_is_the_body_in_odom() -> None:
