@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import pathlib
 import sys
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Callable, Collection, Iterable, Sequence
 
 from rclpy.qos import QoSProfile
+import yaml
 
 from dock_sim.bringup import (executable, graph_env, launch_file, next_domain_id, Process,
                               ros_args, start_launch, stop_all)
+from dock_sim.launch_xml import find_package_share
 from dock_sim.ros_probe import Probe
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -45,16 +47,35 @@ class Graph:
         argv = [str(executable(package, name)), *args, *ros_args(params)]
         return self.start_command(argv, label or name)
 
-    def launch(self, name: str, **args: Any) -> list[Process]:
+    def launch(self, name: str, only: Collection[str] | None = None,
+               **args: Any) -> dict[str, Process]:
         """Start the nodes of one of dock_bringup's launch files, as `ros2 launch` would.
 
+        `args` are the launch file's arguments; `only` names the nodes to start when not all
+        (one restarted, or started after the others). Returns the processes by node name.
         Nodes of packages not installed here (tf2_ros) are skipped; `self.skipped` names them.
         """
         processes, skipped = start_launch(launch_file(name), args, self.env, self.log_dir,
-                                          prefix=f'{len(self.processes)}-')
+                                          prefix=f'{len(self.processes)}-', only=only)
         self.processes += processes
         self.skipped += skipped
-        return processes
+        return {p.name: p for p in processes}
+
+    def params_file(self, config: str, **nodes: dict[str, Any]) -> pathlib.Path:
+        """dock_bringup's config/<config> with this test's values for some nodes, as a file.
+
+        `nodes` maps a node name to the parameters it gets on top of the shipped file's (a
+        launch file's `params_file` argument takes the result), e.g.
+        `params_file('sim.yaml', learner={'eval_every': 0})`.
+        """
+        shipped = find_package_share('dock_bringup') / 'config' / config
+        sections = yaml.safe_load(shipped.read_text())
+        for node, params in nodes.items():
+            section = sections.setdefault(f'/**/{node}', {'ros__parameters': {}})
+            section['ros__parameters'].update(params)
+        path = self.log_dir / f'{pathlib.Path(config).stem}-{len(self.processes)}.yaml'
+        path.write_text(yaml.safe_dump(sections))
+        return path
 
     def start_command(self, argv: Sequence[str], label: str) -> Process:
         """Start any command inside this graph's domain."""

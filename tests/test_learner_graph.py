@@ -1,4 +1,4 @@
-"""learner_node in the simulated graph: stops, resumes, transitions, pause and resume.
+"""learner_node in sim.launch.xml's graph: stops, resumes, transitions, pause and resume.
 
 Safety when perception dies, resuming after kill -9, its transitions against its journal, and
 a person pausing and resuming the session.
@@ -17,26 +17,26 @@ from geometry_msgs.msg import Twist
 from rclpy.qos import QoSProfile
 from std_srvs.srv import Trigger
 
-from graph_harness import Graph
-
-SIM = {'real_time_factor': 2.0, 'seed': 3}
-SIM_TIME = {'use_sim_time': True}
+from graph_harness import Graph, Process
 
 
-def start_learner(graph: Graph, checkpoint: pathlib.Path | None = None, label: str = 'learner',
-                  **params):
-    """learner_node on sim time with a fast learner and (by default) no evaluation trials."""
-    params = {**SIM_TIME, 'algorithm': 'q_learning', 'eval_every': 0, **params}
-    if checkpoint is not None:
-        params['checkpoint_dir'] = str(checkpoint)
-    return graph.start('dock_learning', 'learner_node', params=params, label=label)
+def sim_graph(graph: Graph, checkpoint: pathlib.Path | None = None, only: list[str] | None = None,
+              **learner: object) -> dict[str, Process]:
+    """sim.launch.xml at twice real time, with a fast learner and (by default) no evaluations.
+
+    `learner` are learner_node parameters on top of config/sim.yaml's; `only` starts some of
+    the launch file's nodes (sim, perception, learner), as the launch file starts them.
+    """
+    params = graph.params_file('sim.yaml', learner={'eval_every': 0, **learner})
+    return graph.launch('sim.launch.xml', only=only, real_time_factor=2.0, seed=3,
+                        algorithm='q_learning', params_file=params,
+                        checkpoint_dir=str(checkpoint) if checkpoint else '')
 
 
 def test_learner_stops_the_robot_when_perception_dies(graph: Graph) -> None:
     """Perception killed mid-trial: a stop within the timeout, the trial interrupted; then on."""
-    graph.start('dock_sim', 'sim_node', params=SIM)
-    perception = graph.start('dock_perception', 'perception_node', params=SIM_TIME)
-    start_learner(graph)
+    # The stop is bounded by the learner's default 0.5 s observation timeout (sim.yaml has 2 s).
+    perception = sim_graph(graph, obs_timeout_s=0.5)['perception']
     trials = graph.subscribe('dock/trial', TrialEvent, qos=TRIAL_QOS)
     commands = graph.subscribe('cmd_vel', Twist, qos=100)
     graph.spin_until(lambda: trials and trials[-1].outcome == TrialEvent.OUTCOME_STARTED
@@ -54,7 +54,7 @@ def test_learner_stops_the_robot_when_perception_dies(graph: Graph) -> None:
     graph.spin_for(1.0)
     assert all(c.linear.x == 0.0 and c.angular.z == 0.0 for c in commands[-5:])
     restarted = len(trials)
-    graph.start('dock_perception', 'perception_node', params=SIM_TIME, label='perception2')
+    sim_graph(graph, only=['perception'], obs_timeout_s=0.5)
     graph.spin_until(lambda: any(t.outcome == TrialEvent.OUTCOME_STARTED
                                  for t in trials[restarted:]), 60.0, 'a new trial')
     moving_again = len(commands)
@@ -65,9 +65,7 @@ def test_learner_stops_the_robot_when_perception_dies(graph: Graph) -> None:
 def test_learner_killed_resumes_with_every_sample(graph: Graph, tmp_path: pathlib.Path) -> None:
     """A kill -9 of learner_node mid-trial, restart on its checkpoint: no sample lost."""
     checkpoint = tmp_path / 'checkpoint'
-    graph.start('dock_sim', 'sim_node', params=SIM)
-    graph.start('dock_perception', 'perception_node', params=SIM_TIME)
-    learner = start_learner(graph, checkpoint)
+    learner = sim_graph(graph, checkpoint)['learner']
     trials = graph.subscribe('dock/trial', TrialEvent, qos=TRIAL_QOS)
     journal = checkpoint / 'samples.jsonl'
 
@@ -88,7 +86,7 @@ def test_learner_killed_resumes_with_every_sample(graph: Graph, tmp_path: pathli
     learner.wait(5.0)
     samples = journal.read_text().splitlines()
     running = trials[-1].trial
-    resumed = start_learner(graph, checkpoint, label='learner2')
+    resumed = sim_graph(graph, checkpoint, only=['learner'])['learner']
     graph.spin_until(lambda: 'resuming after trial' in resumed.log(), 20.0, 'the resume')
     assert f'({len(samples)} samples)' in resumed.log(), resumed.log()
     log = json.loads((checkpoint / 'trials.json').read_text())
@@ -108,7 +106,8 @@ def journal_samples(checkpoint: pathlib.Path) -> list[dict]:
 def test_published_transitions_are_the_journal(graph: Graph, tmp_path: pathlib.Path) -> None:
     """dock/transition carries every learning sample as journaled, in order, and evaluations."""
     checkpoint = tmp_path / 'checkpoint'
-    learner = start_learner(graph, checkpoint, eval_every=1, eval_trials=1)
+    learner = sim_graph(graph, checkpoint, only=['learner'], eval_every=1,
+                        eval_trials=1)['learner']
     transitions: list[Transition] = []
     sub = graph.node.create_subscription(Transition, 'dock/transition', transitions.append,
                                          QoSProfile(depth=1000))
@@ -116,8 +115,7 @@ def test_published_transitions_are_the_journal(graph: Graph, tmp_path: pathlib.P
     # Matched before the world starts: no transition can go out before the probe hears it.
     graph.spin_until(lambda: sub.get_publisher_count() > 0, 20.0,
                      'the transition topic matched')
-    graph.start('dock_sim', 'sim_node', params=SIM)
-    graph.start('dock_perception', 'perception_node', params=SIM_TIME)
+    sim_graph(graph, only=['sim', 'perception'])
 
     def ended(learning: bool) -> int:
         return sum(t.outcome != TrialEvent.OUTCOME_STARTED and t.learning == learning
@@ -154,9 +152,7 @@ def test_pause_stops_the_wheels_and_resume_goes_on_with_the_next_trial(
         graph: Graph, tmp_path: pathlib.Path) -> None:
     """~/pause mid-trial: a stop within a control period, no trial, nothing journaled; then on."""
     checkpoint = tmp_path / 'checkpoint'
-    graph.start('dock_sim', 'sim_node', params=SIM)
-    graph.start('dock_perception', 'perception_node', params=SIM_TIME)
-    start_learner(graph, checkpoint)
+    sim_graph(graph, checkpoint)
     trials = graph.subscribe('dock/trial', TrialEvent, qos=TRIAL_QOS)
     commands: list[tuple[float, Twist]] = []  # (wall-clock time DDS received it, command)
     graph.node.create_subscription(

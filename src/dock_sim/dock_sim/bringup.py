@@ -16,7 +16,7 @@ import pathlib
 import signal
 import subprocess
 import time
-from typing import Any, Mapping, NamedTuple, Sequence
+from typing import Any, Collection, Mapping, NamedTuple, Sequence
 
 import yaml
 
@@ -185,22 +185,30 @@ def launch_file(name: str) -> pathlib.Path:
 
 
 def start_launch(path: pathlib.Path, args: Mapping[str, Any], env: dict[str, str],
-                 log_dir: pathlib.Path, prefix: str = '') -> tuple[list[Process], list[str]]:
+                 log_dir: pathlib.Path, prefix: str = '', only: Collection[str] | None = None
+                 ) -> tuple[list[Process], list[str]]:
     """Start every node of a launch file; return the processes and the nodes skipped.
 
     A node whose package is not installed (tf2_ros's static_transform_publisher, on the PyPI
     wheels) is skipped and named in the second list; the caller says so. Each node's inline
     `<param>`s go to log_dir/<prefix><name>.params.yaml, passed after its parameter files.
+    `only` names the nodes to start (by name) when not all: a node restarted, or started
+    after the others, the way the launch file starts it.
     """
     try:
         launch = load_launch(path, args)
     except LaunchError as exc:
         raise BringupError(str(exc)) from None
+    labels = [node.name or node.executable for node in launch.nodes]
+    unknown = sorted(set(only or ()) - set(labels))
+    if unknown:
+        raise BringupError(f'{path.name} starts no node {unknown}; it starts: {labels}')
     log_dir.mkdir(parents=True, exist_ok=True)
     env = {**env, **dict(launch.env)}
     processes, skipped = [], []
-    for node in launch.nodes:
-        label = node.name or node.executable
+    for node, label in zip(launch.nodes, labels):
+        if only is not None and label not in only:
+            continue
         try:
             exe = executable(node.package, node.executable)
         except BringupError:
