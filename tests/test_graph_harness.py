@@ -6,9 +6,11 @@ import pathlib
 import signal
 
 import pytest
+import yaml
 
 from dock_interfaces.msg import DockObservation
 from dock_sim.bringup import BringupError, executable
+from dock_sim.launch_xml import find_package_share
 from graph_harness import Graph, GraphError, ROOT
 
 TALKER = ROOT / 'tests' / 'probes' / 'observation_talker.py'
@@ -53,3 +55,16 @@ def test_missing_executable_names_the_fix() -> None:
     """Asking for an executable that is not installed says to build the workspace."""
     with pytest.raises(BringupError, match='make setup'):
         executable('dock_sim', 'no_such_node')
+
+
+def test_params_file_puts_a_tests_values_over_the_shipped_file(graph: Graph) -> None:
+    """The shipped config's values stay, the test's win, and a node not in it gets a section."""
+    shipped = yaml.safe_load((find_package_share('dock_bringup') / 'config' / 'sim.yaml')
+                             .read_text())
+    path = graph.params_file('sim.yaml', learner={'eval_every': 0},
+                             driver={'cmd_timeout_s': 0.3})
+    written = yaml.safe_load(path.read_text())
+    assert written['/**/learner']['ros__parameters'] == {
+        **shipped['/**/learner']['ros__parameters'], 'eval_every': 0}
+    assert written['/**/driver'] == {'ros__parameters': {'cmd_timeout_s': 0.3}}
+    assert written['/**/sim'] == shipped['/**/sim']

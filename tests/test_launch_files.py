@@ -9,7 +9,7 @@ import pytest
 import yaml
 from dock_interfaces.msg import TrialEvent
 from dock_ros.qos import TRIAL_QOS
-from dock_sim.bringup import executable, launch_file
+from dock_sim.bringup import BringupError, executable, launch_file
 from dock_sim.launch_xml import find_package_share, load_launch
 from dock_task.robot import ROBOT
 from geometry_msgs.msg import Twist
@@ -126,3 +126,17 @@ def test_sim_launch_file_runs_a_learning_graph(graph: Graph) -> None:
                      and any(c.linear.x > 0 for c in commands), 60.0,
                      'a trial started and the robot driving')
     assert not graph.skipped
+
+
+def test_only_starts_the_named_nodes(graph: Graph) -> None:
+    """only= starts just the nodes named, as the file starts them; an unknown name is refused."""
+    with pytest.raises(BringupError, match=r"starts no node \['camera'\]; it starts: "
+                                           r"\['sim', 'perception', 'learner'\]"):
+        graph.launch('sim.launch.xml', only=['camera'])
+    assert not graph.processes
+    started = graph.launch('sim.launch.xml', only=['perception'])
+    assert list(started) == ['perception']
+    graph.spin_until(lambda: 'perception' in graph.node.get_node_names(), 30.0,
+                     'the perception node discovered')
+    graph.spin_for(1.0)
+    assert not {'sim', 'learner'} & set(graph.node.get_node_names())
