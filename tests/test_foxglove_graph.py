@@ -50,6 +50,7 @@ def _connect(graph: Graph, port: int, timeout_s: float = 30.0):
 def test_foxglove_client_receives_every_channel(graph: Graph) -> None:
     """Every channel is advertised with its schema and delivers decodable messages."""
     port = _free_port()
+    # Not sim.launch.xml: this test publishes the trial and the commands, so no learner runs.
     graph.start('dock_sim', 'sim_node', params={'real_time_factor': 2.0, 'seed': 3})
     graph.start('dock_perception', 'perception_node', params={'use_sim_time': True})
     graph.start('dock_viz', 'foxglove_node', params={'use_sim_time': True, 'port': port})

@@ -34,6 +34,7 @@ def _stamp(msg: DockObservation) -> tuple[int, int]:
 
 def test_observations_match_the_simulator_ground_truth(graph: Graph) -> None:
     """Over fresh random starts each visible truth is detected: alpha within the targets."""
+    # Not sim.launch.xml: without its learner, so the starts are the ones this test asks for.
     graph.start('dock_sim', 'sim_node', params={'real_time_factor': 2.0, 'seed': 11})
     graph.start('dock_perception', 'perception_node', params={'use_sim_time': True})
     graph.wait_for_topics(['sim/ground_truth', 'dock/observation'], timeout_s=20.0)
