@@ -28,6 +28,7 @@ import cv2
 import foxglove
 import numpy as np
 from dock_interfaces.msg import DockObservation, TrialEvent
+from dock_ros.geometry import yaw_from_quaternion
 from dock_ros.params import declare_params, Param
 from dock_ros.qos import SENSOR_SUB_QOS, TRIAL_QOS
 from dock_ros.run import run_node
@@ -167,7 +168,7 @@ class FoxgloveNode(Node):
 
     def _on_odom(self, msg: Odometry) -> None:
         q = msg.pose.pose.orientation
-        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        yaw = yaw_from_quaternion(q.x, q.y, q.z, q.w)
         for tracker in (self._perceived, self._true_path):
             tracker.on_yaw(yaw)
 
