@@ -14,7 +14,9 @@ Trial starts and ends go out on dock/trial, every transition acted on on dock/tr
 learning trial exactly the samples journaled and learned from). With `reset:=drive` the robot
 drives itself to a new start after each trial (dock_learning.reset.DriveReset, fed with the
 observations, `odom` and the `hazard/*` topics); if the reset gives up the robot stops and a
-RESET_FAILED event says why. A person stays in charge with `~/pause`, `~/resume` and
+RESET_FAILED event says why. A hazard (`hazard/bumper`, `hazard/cliff`, `hazard/wheel_drop`)
+ends a running trial at once, the robot stopped: a bump as missed (a failure), the others as
+interrupted. A person stays in charge with `~/pause`, `~/resume` and
 `~/end_session` (std_srvs/Trigger).
 With a `checkpoint_dir`, every sample, the agent and the trial log are saved as they happen and
 a restart on the same folder resumes (see dock_learning.online).
@@ -121,7 +123,7 @@ TRIAL_PARAMS: dict[str, tuple[str, dict[str, Any]]] = {
 """TrialConfig's fields as parameters: description and allowed range (defaults: TrialConfig's)."""
 
 HAZARDS = ('bumper', 'cliff', 'wheel_drop')
-"""The hazard/* topics a drive reset stops for."""
+"""The hazard/* topics that end a trial and that a drive reset stops for."""
 
 
 @contextlib.contextmanager
@@ -213,10 +215,12 @@ class LearnerNode(Node):
         self._hazards = dict.fromkeys(HAZARDS, False)
         if reset is not None:
             self.create_subscription(Odometry, 'odom', self._on_odom, SENSOR_SUB_QOS)
-            for name in HAZARDS:
-                self.create_subscription(Bool, f'hazard/{name}',
-                                         lambda msg, name=name: self._on_hazard(name, msg),
-                                         LATCHED_QOS)
+        # A hazard ends a trial in either reset mode (a bump as a failure), and a drive reset
+        # acts on it too.
+        for name in HAZARDS:
+            self.create_subscription(Bool, f'hazard/{name}',
+                                     lambda msg, name=name: self._on_hazard(name, msg),
+                                     LATCHED_QOS)
         self.create_service(Trigger, '~/pause', self._on_pause)
         self.create_service(Trigger, '~/resume', self._on_resume)
         self.create_service(Trigger, '~/end_session', self._on_end_session)

@@ -5,7 +5,8 @@
 the command to keep sending (`command`). A trial starts when the square is seen inside the
 state space; while it is not seen the robot searches, turning in 10 degree steps (Section V.B).
 A trial ends at the goal, on leaving the state space (the square lost for `lost_limit` decisions
-counts as leaving it), at the step limit, or interrupted when observations stop arriving.
+counts as leaving it), at the step limit, on a bump (missed, a failure), or interrupted when
+observations stop arriving or on a cliff or wheel drop.
 Rewards come from the perceptions alone, as on the real robot (Table IV).
 
 Never uncommanded motion: an observation is fresh by its arrival time on the caller's clock
@@ -478,14 +479,19 @@ class OnlineTrials:
                 hazard: str | None = None) -> tuple[tuple[float, float], list[Event]]:
         """The (speed, turn rate) to send at t; stops, and interrupts a trial, on stale data.
 
-        clock: see observe; odom (x, y, yaw) and hazard (an active one's name) go to the drive
-        reset while it runs.
+        clock: see observe; odom (x, y, yaw) goes to the drive reset while it runs, and so
+        does hazard (an active one's name: 'bumper', 'cliff', 'wheel_drop'). A hazard ends a
+        trial at once, the robot stopped: a bump as a failure (the robot met the wall or
+        something else before the goal: the fail reward, terminated), a cliff or a wheel drop
+        interrupted (no sample of the step: the agent did not cause it).
         """
         fresh = self._fresh(t if clock is None else clock)
         if self._phase in (_Phase.PAUSED, _Phase.STOPPED):
             return (0.0, 0.0), []
         if self._phase == _Phase.RESETTING:
             return self._reset_command(t, fresh, odom, hazard)
+        if self._phase == _Phase.TRIAL and hazard is not None:
+            return (0.0, 0.0), self._end_on_hazard(t, fresh, hazard)
         if not fresh:
             events = self._end(t, Outcome.INTERRUPTED, 0.0, None, terminated=False,
                                reason=self._stale_reason()) \
@@ -496,6 +502,15 @@ class OnlineTrials:
         if self._phase == _Phase.SEARCHING:
             return self._search_command(t), []
         return self._command, []
+
+    def _end_on_hazard(self, t: float, fresh: bool, hazard: str) -> list[Event]:
+        if hazard != 'bumper':
+            return self._end(t, Outcome.INTERRUPTED, 0.0, None, terminated=False,
+                             reason=f'{hazard.replace("_", " ")} during the trial')
+        seen = fresh and self._obs.visible
+        next_obs = np.array([self._obs.alpha, self._obs.distance]) if seen else self._state
+        return self._end(t, Outcome.MISSED, self.config.fail_reward, next_obs, terminated=True,
+                         reason='bumped into something before the goal (bumper)')
 
     def _reset_command(self, t: float, fresh: bool, odom: tuple[float, float, float] | None,
                        hazard: str | None) -> tuple[tuple[float, float], list[Event]]:

@@ -155,7 +155,8 @@ def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
         context: Context, monkeypatch) -> None:
     """reset:=drive: the reset's commands go out between trials, fed with odom and hazards.
 
-    When it gives up, the robot stops and a RESET_FAILED event says why.
+    The bumper, pressed from the start, ends the trial as missed. When the reset gives up, the
+    robot stops and a RESET_FAILED event says why.
     """
     fake = types.ModuleType('dock_learning.reset')
     fake.DriveReset, fake.ResetConfig = BackOffThenGiveUp, lambda: None
@@ -193,14 +194,15 @@ def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
         rig.spin_until(lambda: False, 0.3)
         assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_STARTED
                                           for t in trials), every=publish)
-        distance[0] = 0.1
-        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_DOCKED
+        # The bumper is pressed: the trial ends at once as missed, and the reset begins.
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_MISSED
                                           for t in trials), every=publish)
+        assert 'bump' in trials[-1].reason
         distance[0] = 0.5
         assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_RESET_FAILED
                                           for t in trials), every=publish)
         reset = BackOffThenGiveUp.made[-1]
-        assert reset.begun == [Outcome.DOCKED]
+        assert reset.begun == [Outcome.MISSED]
         assert all(hazard == 'bumper' for _, _, hazard in reset.steps)
         assert all(where == pytest.approx((1.0, 2.0, 0.5)) for _, where, _ in reset.steps)
         assert any(seen is not None and seen[:2] == (True, 0.0) and seen[2] == pytest.approx(0.5)

@@ -453,6 +453,44 @@ def test_a_reset_that_gives_up_stops_the_robot_and_says_why() -> None:
     assert online.unpause(t + 3) and reset.begun[-1] == (t + 3, Outcome.INTERRUPTED)
 
 
+def test_a_bump_ends_a_trial_as_missed_with_the_fail_reward_then_the_reset_begins(
+        tmp_path) -> None:
+    """A bump in a trial: stopped at once, MISSED with a reason, a terminal sample journaled."""
+    reset = ScriptedReset([Status((-0.1, 0.0), False, None)])
+    online = OnlineTrials.resume(Checkpoint(tmp_path), agent(), CONFIG, reset=reset)
+    online.observe(0.0, True, 0.0, 1.0)
+    online.decide(0.0)
+    online.observe(1.0, True, 0.05, 0.9)
+    online.decide(1.0)
+    assert online.command(1.1)[0][0] > 0
+    online.observe(1.2, True, 0.06, 0.85)
+    command, events = online.command(1.25, hazard='bumper')
+    assert command == (0.0, 0.0)
+    ended = trial_events(events)[-1]
+    assert ended.outcome == Outcome.MISSED and 'bump' in ended.reason and ended.steps == 2
+    last = json.loads(journal_lines(tmp_path)[-1])
+    assert last['reward'] == CONFIG.fail_reward and last['terminated']
+    assert last['next_obs'] == [0.06, 0.85]
+    assert reset.begun == [(1.25, Outcome.MISSED)] and online.resetting
+    assert online.command(1.3, hazard='bumper') == ((-0.1, 0.0), [])
+    assert reset.steps[-1][3] == 'bumper', 'the reset is told of the bump and backs off'
+
+
+@pytest.mark.parametrize('hazard', ['cliff', 'wheel_drop'])
+def test_a_cliff_or_wheel_drop_interrupts_a_trial_and_journals_no_sample(
+        tmp_path, hazard: str) -> None:
+    """A cliff or a wheel drop in a trial: stopped at once, INTERRUPTED, the step not learned."""
+    online = OnlineTrials.resume(Checkpoint(tmp_path), agent(), CONFIG)
+    online.observe(0.0, True, 0.0, 1.0)
+    online.decide(0.0)
+    online.observe(0.5, True, 0.0, 0.95)
+    command, events = online.command(0.6, hazard=hazard)
+    assert command == (0.0, 0.0)
+    assert trial_events(events)[-1] == TrialEvent(1, Outcome.INTERRUPTED, 0, 0.0, True,
+                                                  f'{hazard.replace("_", " ")} during the trial')
+    assert journal_lines(tmp_path) == [] and not online.in_trial
+
+
 def test_a_bearing_beyond_a_turn_is_the_same_bearing() -> None:
     """A bearing of 2 pi + 0.02 rad is 0.02 rad: the trial goes on, not out of the space."""
     trials = OnlineTrials(agent(), CONFIG)
