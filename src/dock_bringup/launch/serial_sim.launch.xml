@@ -9,7 +9,8 @@
        description="parameter file of the nodes"/>
   <arg name="algorithm" default="lspi_plus" description="the learner (learner_node algorithm)"/>
   <arg name="seed" default="0" description="seed of the sim's starts and noise and of the learner"/>
-  <arg name="reset" default="teleport" description="teleport (the sim resets the robot) or drive"/>
+  <arg name="reset" default="teleport"
+       description="teleport (the sim resets the robot) or drive (the learner drives it to a start)"/>
   <arg name="serial_link" default="/tmp/virtual_roomba"
        description="path of the virtual Roomba's serial port (driver_node's port)"/>
   <arg name="driver_port" default="$(var serial_link)"
@@ -36,6 +37,8 @@
   </node>
   <node pkg="dock_learning" exec="learner_node" name="learner" namespace="$(var namespace)">
     <param from="$(var params_file)"/>
+    <!-- The learner's reset follows the sim's: wait for a teleport, or drive. -->
+    <param from="$(find-pkg-share dock_bringup)/config/reset_$(var reset).yaml"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
     <param name="algorithm" value="$(var algorithm)"/>
     <param name="seed" value="$(var seed)"/>

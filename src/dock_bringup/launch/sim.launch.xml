@@ -9,7 +9,8 @@
   <arg name="algorithm" default="lspi_plus" description="the learner (learner_node algorithm)"/>
   <arg name="real_time_factor" default="1.0" description="simulated seconds per wall second"/>
   <arg name="seed" default="0" description="seed of the sim's starts and noise and of the learner"/>
-  <arg name="reset" default="teleport" description="teleport (the sim resets the robot) or drive"/>
+  <arg name="reset" default="teleport"
+       description="teleport (the sim resets the robot) or drive (the learner drives it to a start)"/>
   <arg name="checkpoint_dir" default="" description="learner checkpoint folder; empty: none"/>
   <arg name="fastdds_profile" default="$(find-pkg-share dock_bringup)/config/fastdds.xml"
        description="Fast DDS profile (a shared-memory segment large enough for images)"/>
@@ -28,6 +29,8 @@
   </node>
   <node pkg="dock_learning" exec="learner_node" name="learner" namespace="$(var namespace)">
     <param from="$(var params_file)"/>
+    <!-- The learner's reset follows the sim's: wait for a teleport, or drive. -->
+    <param from="$(find-pkg-share dock_bringup)/config/reset_$(var reset).yaml"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
     <param name="algorithm" value="$(var algorithm)"/>
     <param name="seed" value="$(var seed)"/>

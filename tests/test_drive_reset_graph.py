@@ -1,0 +1,287 @@
+"""Trials that reset themselves, in the whole simulated graph: sim, perception, learner over DDS.
+
+sim_node with `reset:=drive` never moves the robot between trials and makes the wall solid;
+learner_node with `reset:=drive` drives it to each new start (dock_learning.reset.DriveReset).
+One session from sim.launch.xml with `reset:=drive` (which sets both) runs three trials; its
+record is checked for no teleport, starts of the start distribution and a journal that holds
+the trials' samples only, then a person pauses it during a reset and resumes it. A second graph
+covers the square (a relay between perception and the learner turns every observation into
+"not seen") once the first trial has ended: the reset searches a full turn, gives up and stops.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import pathlib
+import time
+from typing import Callable, Iterator
+
+import pytest
+from dock_interfaces.msg import DockObservation, Transition, TrialEvent
+from dock_ros.qos import TRIAL_QOS
+from dock_sim.launch_xml import find_package_share
+from dock_task.starts import START_PRESETS
+from geometry_msgs.msg import Twist
+from rclpy.time import Time
+from std_srvs.srv import Trigger
+
+from graph_harness import Graph
+
+REAL_TIME_FACTOR = 3.0
+CONTROL_PERIOD_S = 1.0
+"""learner_node's control period (sim.yaml keeps TrialConfig's), in simulated seconds."""
+STARTS = START_PRESETS['wide']
+"""learner_node's default start_preset: where its drive reset places the robot."""
+ENDS = {TrialEvent.OUTCOME_DOCKED, TrialEvent.OUTCOME_LEFT_STATE_SPACE,
+        TrialEvent.OUTCOME_TIMED_OUT, TrialEvent.OUTCOME_INTERRUPTED, TrialEvent.OUTCOME_MISSED}
+"""The outcomes that end a trial (a RESET_FAILED event ends a reset)."""
+
+
+def stamp_s(msg) -> float:
+    """A message's header stamp in seconds (sim time here)."""
+    return Time.from_msg(msg.header.stamp).nanoseconds * 1e-9
+
+
+@dataclasses.dataclass
+class Record:
+    """What the probe heard of one graph.
+
+    Each command comes with the wall time it arrived and the sim time then (the newest ground
+    truth's stamp: commands carry no stamp).
+    """
+
+    graph: Graph
+    checkpoint: pathlib.Path
+    trials: list[TrialEvent] = dataclasses.field(default_factory=list)
+    commands: list[tuple[float, float, Twist]] = dataclasses.field(default_factory=list)
+    truth: list[DockObservation] = dataclasses.field(default_factory=list)
+    transitions: list[Transition] = dataclasses.field(default_factory=list)
+
+    def listen(self) -> None:
+        """Subscribe to everything the tests read (before the graph starts)."""
+        node = self.graph.node
+        node.create_subscription(TrialEvent, 'dock/trial', self.trials.append, TRIAL_QOS)
+        node.create_subscription(Twist, 'cmd_vel', self._on_command, 1000)
+        node.create_subscription(DockObservation, 'sim/ground_truth', self.truth.append, 1000)
+        node.create_subscription(Transition, 'dock/transition', self.transitions.append, 1000)
+
+    def _on_command(self, msg: Twist) -> None:
+        sim = self.sim_now() if self.truth else 0.0
+        self.commands.append((time.monotonic(), sim, msg))
+
+    def ended(self, outcomes: set[int] = ENDS) -> list[TrialEvent]:
+        """The trial events with one of outcomes, in order."""
+        return [t for t in self.trials if t.outcome in outcomes]
+
+    def started(self, trial: int) -> TrialEvent | None:
+        """The STARTED event of a trial, or None."""
+        return next((t for t in self.trials if t.trial == trial
+                     and t.outcome == TrialEvent.OUTCOME_STARTED), None)
+
+    def truth_after(self, t: float) -> list[tuple[float, float]]:
+        """The true (alpha, distance) of every ground truth stamped after sim time t."""
+        return [(m.alpha, m.distance) for m in self.truth if stamp_s(m) > t]
+
+    def sim_now(self) -> float:
+        """The newest ground truth's stamp: the sim time as the probe knows it."""
+        return stamp_s(self.truth[-1])
+
+    def truth_at(self, t: float) -> DockObservation:
+        """The ground truth nearest sim time t."""
+        return min(self.truth, key=lambda m: abs(stamp_s(m) - t))
+
+    def log(self, name: str) -> str:
+        """Everything one process of the graph printed so far."""
+        return next(p for p in self.graph.processes if p.name == name).log()
+
+
+def trigger(graph: Graph, service: str) -> Callable[[], Trigger.Response]:
+    """A std_srvs/Trigger service of the graph, once it answers: call() returns its reply."""
+    client = graph.node.create_client(Trigger, service)
+    graph.spin_until(client.service_is_ready, 30.0, f'the service {service}')
+
+    def call() -> Trigger.Response:
+        future = client.call_async(Trigger.Request())
+        graph.spin_until(future.done, 10.0, f'the reply of {service}')
+        return future.result()
+    return call
+
+
+def journal(checkpoint: pathlib.Path) -> list[dict]:
+    """The learner's sample journal, line by line."""
+    path = checkpoint / 'samples.jsonl'
+    return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+
+
+@pytest.fixture(scope='module')
+def session(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Record]:
+    """sim.launch.xml with reset:=drive, followed until its third trial has ended."""
+    folder = tmp_path_factory.mktemp('drive_reset_session')
+    record = Record(Graph(folder), folder / 'checkpoint')
+    try:
+        record.listen()
+        record.graph.launch('sim.launch.xml', reset='drive', real_time_factor=REAL_TIME_FACTOR,
+                            seed=1, checkpoint_dir=str(record.checkpoint))
+        # A trial lasts at most 60 decisions and a reset about 30 s: 3 of each are under
+        # 300 simulated seconds, 100 s of wall time at 3x on a quiet machine.
+        record.graph.spin_until(lambda: {t.trial for t in record.ended()} >= {1, 2, 3}
+                                or record.ended({TrialEvent.OUTCOME_RESET_FAILED}), 300.0,
+                                'three trials ended')
+        yield record
+    finally:
+        record.graph.close()
+
+
+def test_a_session_of_three_trials_resets_itself_with_no_teleport(session: Record) -> None:
+    """Three trials, each new start reached by driving: the sim never moved the robot."""
+    assert not session.ended({TrialEvent.OUTCOME_RESET_FAILED}), session.graph.logs()
+    ends = {t.trial: t for t in session.ended()}
+    assert {1, 2, 3} <= set(ends)
+    session.graph.spin_until(
+        lambda: session.log('sim').count('reset:=drive: the robot stays there') >= 3, 10.0,
+        'sim_node saying it left the robot where each trial ended')
+    sim_log = session.log('sim')
+    assert 'new start at' not in sim_log, sim_log
+    for trial in (2, 3):
+        ended, started = ends[trial - 1], session.started(trial)
+        assert started is not None
+        between = [m for _, sim, m in session.commands
+                   if stamp_s(ended) < sim < stamp_s(started)]
+        assert any(m.linear.x < 0 for m in between), 'the robot backed off by itself'
+        # The reset took its time (many control periods) and the robot arrived at a start of
+        # the distribution it drives to, as the simulator's ground truth has it.
+        assert stamp_s(started) - stamp_s(ended) > 5 * CONTROL_PERIOD_S
+        at_start = session.truth_at(stamp_s(started))
+        low, high = STARTS.start_distance_m
+        assert low - 0.15 <= at_start.distance <= high + 0.15, at_start
+        assert abs(math.degrees(at_start.alpha)) <= STARTS.start_alpha_deg + 5.0, at_start
+    # No jump in the robot's true state: it only ever drove (a teleport moves it metres).
+    truth = sorted(session.truth, key=stamp_s)
+    assert len(truth) > 100
+    for before, after in zip(truth, truth[1:]):
+        dt = stamp_s(after) - stamp_s(before)
+        assert abs(after.distance - before.distance) <= 0.3 * dt + 0.02, (before, after)
+
+
+def test_no_sample_of_a_reset_is_journaled(session: Record) -> None:
+    """The journal holds exactly the learning trials' transitions; none stamped in a reset."""
+    ends = {t.trial: t for t in session.ended()}
+    done = {trial for trial, t in ends.items() if t.learning}
+    assert {1, 2, 3} <= done, 'the first trials learn (sim.yaml: evaluations after 5)'
+    samples = [s for s in journal(session.checkpoint) if s['trial'] in done]
+    learned = [t for t in session.transitions if t.trial in done and t.learning]
+
+    def key(s: dict) -> tuple:
+        return (s['trial'], s['action'], s['terminated'], s['truncated'],
+                *(round(v, 9) for v in (*s['obs'], s['reward'], *s['next_obs'])))
+
+    assert [key(s) for s in samples] == [key({
+        'trial': t.trial, 'action': t.action, 'terminated': t.terminated,
+        'truncated': t.truncated, 'obs': (t.alpha, t.distance), 'reward': t.reward,
+        'next_obs': (t.next_alpha, t.next_distance)}) for t in learned]
+    for trial in done:
+        assert sum(s['trial'] == trial for s in samples) == ends[trial].steps, trial
+    # Every transition lies inside its trial; between a trial's end and the next start the
+    # robot drove (test above) and nothing was learned.
+    for trial in done:
+        started = session.started(trial)
+        inside = [stamp_s(t) for t in session.transitions if t.trial == trial]
+        assert inside and stamp_s(started) - 0.5 <= min(inside) and (
+            max(inside) <= stamp_s(ends[trial]) + 0.5), trial
+
+
+def test_pause_during_a_reset_stops_the_wheels_and_resume_goes_on(session: Record) -> None:
+    """~/pause while the robot drives to a start: stopped within a control period, no trial.
+
+    ~/resume: the reset drives again and the next trial follows.
+    """
+    graph = session.graph
+
+    def resetting() -> bool:
+        """The newest event ends a trial and the robot drives (a reset settles stopped)."""
+        return bool(session.trials) and session.trials[-1].outcome in ENDS and any(
+            at > time.monotonic() - 0.3 and (m.linear.x or m.angular.z)
+            for at, _, m in session.commands[-5:])
+
+    pause, resume = trigger(graph, '/learner/pause'), trigger(graph, '/learner/resume')
+    graph.spin_until(resetting, 150.0, 'a reset driving')
+    last = session.trials[-1].trial
+    asked, asked_sim = time.monotonic(), session.sim_now()
+    reply = pause()
+    assert reply.success and 'robot stopped' in reply.message, reply.message
+    events = len(session.trials)
+    graph.spin_until(lambda: any(at > asked and not (m.linear.x or m.angular.z)
+                                 for at, _, m in session.commands), 5.0, 'a stop')
+    stop, stop_sim = next((at, sim) for at, sim, m in session.commands if at > asked
+                          and not (m.linear.x or m.angular.z))
+    assert stop_sim - asked_sim <= CONTROL_PERIOD_S, (asked_sim, stop_sim)
+    # Still from one control period on, for 3 simulated seconds (their wall time varies).
+    graph.spin_until(lambda: len(session.truth_after(asked_sim + CONTROL_PERIOD_S)) > 30, 60.0,
+                     '3 simulated seconds')
+    assert all(not (m.linear.x or m.angular.z) for at, _, m in session.commands if at > stop)
+    assert len(set(session.truth_after(asked_sim + CONTROL_PERIOD_S))) == 1, \
+        'the robot stood still while paused'
+    assert len(session.trials) == events, 'no trial while paused'
+    assert resume().success
+    resumed = time.monotonic()
+    graph.spin_until(lambda: session.started(last + 1) is not None, 150.0,
+                     f'trial {last + 1} after resuming')
+    assert any(at > resumed and m.linear.x < 0 for at, _, m in session.commands), \
+        'the reset began again (backing off) before the next trial'
+    assert not session.ended({TrialEvent.OUTCOME_RESET_FAILED})
+
+
+def test_a_reset_that_cannot_find_the_square_gives_up_stops_and_says_why(
+        graph: Graph, tmp_path: pathlib.Path) -> None:
+    """The square covered after trial 1: a full search turn, RESET_FAILED with a reason, stop.
+
+    The learner hears perception through a relay in the probe (its dock/observation remapped),
+    which passes every observation on until the first trial ends and then reports the square
+    as not seen: what perception says of a covered square.
+    """
+    share = find_package_share('dock_bringup')
+    config = share / 'config'
+    graph.env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(config / 'fastdds.xml')
+    record = Record(graph, tmp_path / 'checkpoint')
+    record.listen()
+    relayed = graph.node.create_publisher(DockObservation, 'dock/observation_relayed', 10)
+
+    def relay(msg: DockObservation) -> None:
+        if record.ended():
+            msg.visible = False
+        relayed.publish(msg)
+
+    graph.node.create_subscription(DockObservation, 'dock/observation', relay, 10)
+    sim_time = {'use_sim_time': True}
+    graph.start('dock_sim', 'sim_node', '--ros-args', '--params-file', str(config / 'sim.yaml'),
+                params={'reset': 'drive', 'real_time_factor': REAL_TIME_FACTOR, 'seed': 1},
+                label='sim')
+    graph.start('dock_perception', 'perception_node', '--ros-args', '--params-file',
+                str(config / 'sim.yaml'), params=sim_time, label='perception')
+    graph.start('dock_learning', 'learner_node', '--ros-args', '--params-file',
+                str(config / 'sim.yaml'), '--params-file', str(config / 'reset_drive.yaml'),
+                '-r', 'dock/observation:=dock/observation_relayed',
+                params={**sim_time, 'checkpoint_dir': str(record.checkpoint)}, label='learner')
+    # A trial of at most 60 s, then 3 s of backing off and 37 search steps of 1.5 s each.
+    graph.spin_until(lambda: record.ended({TrialEvent.OUTCOME_RESET_FAILED}), 200.0,
+                     'the reset giving up')
+    failed = record.ended({TrialEvent.OUTCOME_RESET_FAILED})[0]
+    assert failed.trial == 1 and 'not seen in a full turn' in failed.reason, failed.reason
+    gave_up = time.monotonic()
+    ended = record.ended()[0]
+    searched = [m for _, sim, m in record.commands
+                if stamp_s(ended) < sim < stamp_s(failed) and m.angular.z and not m.linear.x]
+    assert len(searched) > 30, 'the reset turned in place, searching'
+    graph.spin_until(lambda: len(record.truth_after(stamp_s(failed) + CONTROL_PERIOD_S)) > 20,
+                     60.0, '3 simulated seconds after it gave up')
+    after = [m for at, _, m in record.commands if at > gave_up + 0.1]
+    assert len(after) > 5 and all(not (m.linear.x or m.angular.z) for m in after), \
+        'stopped once it gave up, and staying stopped'
+    log = record.log('learner')
+    assert f'the reset after trial {ended.trial} gave up: the square was not seen' in log, log
+    assert len(set(record.truth_after(stamp_s(failed) + CONTROL_PERIOD_S))) == 1, \
+        'the robot stood still'
+    assert record.started(2) is None
+    assert 'new start at' not in record.log('sim')
