@@ -19,9 +19,11 @@ import time
 from typing import Callable, Iterator
 
 import pytest
+import yaml
 from dock_interfaces.msg import DockObservation, Transition, TrialEvent
 from dock_ros.qos import TRIAL_QOS
-from dock_sim.launch_xml import find_package_share
+from dock_sim.bringup import launch_file
+from dock_sim.launch_xml import find_package_share, load_launch
 from dock_task.starts import START_PRESETS
 from geometry_msgs.msg import Twist
 from rclpy.time import Time
@@ -53,7 +55,8 @@ class Record:
     """
 
     graph: Graph
-    checkpoint: pathlib.Path
+    checkpoint: pathlib.Path | None = None
+    """The learner's checkpoint folder, if it has one."""
     trials: list[TrialEvent] = dataclasses.field(default_factory=list)
     commands: list[tuple[float, float, Twist]] = dataclasses.field(default_factory=list)
     truth: list[DockObservation] = dataclasses.field(default_factory=list)
@@ -132,6 +135,21 @@ def session(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Record]:
         yield record
     finally:
         record.graph.close()
+
+
+@pytest.mark.parametrize('name', ['sim.launch.xml', 'serial_sim.launch.xml'])
+@pytest.mark.parametrize('reset, learner_reset', [('drive', 'drive'), ('teleport', 'wait')])
+def test_the_launch_files_reset_argument_sets_the_learners_too(name: str, reset: str,
+                                                                learner_reset: str) -> None:
+    """reset:=drive makes the learner drive its resets; teleport leaves it waiting."""
+    learner = next(n for n in load_launch(launch_file(name), {'reset': reset}).nodes
+                   if n.executable == 'learner_node')
+    values = {}
+    for path in learner.param_files:
+        values.update(yaml.safe_load(path.read_text()).get('/**/learner', {}).get(
+            'ros__parameters', {}))
+    values.update(learner.parameters())
+    assert values.get('reset') == learner_reset
 
 
 def test_a_session_of_three_trials_resets_itself_with_no_teleport(session: Record) -> None:
@@ -234,7 +252,7 @@ def test_pause_during_a_reset_stops_the_wheels_and_resume_goes_on(session: Recor
 
 
 def test_a_reset_that_cannot_find_the_square_gives_up_stops_and_says_why(
-        graph: Graph, tmp_path: pathlib.Path) -> None:
+        graph: Graph) -> None:
     """The square covered after trial 1: a full search turn, RESET_FAILED with a reason, stop.
 
     The learner hears perception through a relay in the probe (its dock/observation remapped),
@@ -244,7 +262,7 @@ def test_a_reset_that_cannot_find_the_square_gives_up_stops_and_says_why(
     share = find_package_share('dock_bringup')
     config = share / 'config'
     graph.env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(config / 'fastdds.xml')
-    record = Record(graph, tmp_path / 'checkpoint')
+    record = Record(graph)
     record.listen()
     relayed = graph.node.create_publisher(DockObservation, 'dock/observation_relayed', 10)
 
@@ -263,8 +281,8 @@ def test_a_reset_that_cannot_find_the_square_gives_up_stops_and_says_why(
     graph.start('dock_learning', 'learner_node', '--ros-args', '--params-file',
                 str(config / 'sim.yaml'), '--params-file', str(config / 'reset_drive.yaml'),
                 '-r', 'dock/observation:=dock/observation_relayed',
-                params={**sim_time, 'checkpoint_dir': str(record.checkpoint)}, label='learner')
-    # A trial of at most 60 s, then 3 s of backing off and 37 search steps of 1.5 s each.
+                params={**sim_time, 'max_steps': 3}, label='learner')
+    # A trial of 3 decisions, then 3 s of backing off and 37 search steps of 1.5 s each.
     graph.spin_until(lambda: record.ended({TrialEvent.OUTCOME_RESET_FAILED}), 200.0,
                      'the reset giving up')
     failed = record.ended({TrialEvent.OUTCOME_RESET_FAILED})[0]
