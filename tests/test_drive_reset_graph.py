@@ -4,9 +4,10 @@ sim_node with `reset:=drive` never moves the robot between trials and makes the 
 learner_node with `reset:=drive` drives it to each new start (dock_learning.reset.DriveReset).
 One session from sim.launch.xml with `reset:=drive` (which sets both) runs three trials; its
 record is checked for no teleport, starts of the start distribution and a journal that holds
-the trials' samples only, then a person pauses it during a reset and resumes it. A second graph
-covers the square (a relay between perception and the learner turns every observation into
-"not seen") once the first trial has ended: the reset searches a full turn, gives up and stops.
+the trials' samples only, then a person pauses it during a reset and resumes it. Another graph,
+run first so that the two never share the machine, covers the square (a relay between
+perception and the learner turns every observation into "not seen") once the first trial has
+ended: the reset searches a full turn, gives up and stops.
 """
 
 from __future__ import annotations
@@ -116,6 +117,60 @@ def journal(checkpoint: pathlib.Path) -> list[dict]:
     """The learner's sample journal, line by line."""
     path = checkpoint / 'samples.jsonl'
     return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+
+
+def test_a_reset_that_cannot_find_the_square_gives_up_stops_and_says_why(
+        graph: Graph) -> None:
+    """The square covered after trial 1: a full search turn, RESET_FAILED with a reason, stop.
+
+    The learner hears perception through a relay in the probe (its dock/observation remapped),
+    which passes every observation on until the first trial ends and then reports the square
+    as not seen: what perception says of a covered square.
+    """
+    share = find_package_share('dock_bringup')
+    config = share / 'config'
+    graph.env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(config / 'fastdds.xml')
+    record = Record(graph)
+    record.listen()
+    relayed = graph.node.create_publisher(DockObservation, 'dock/observation_relayed', 10)
+
+    def relay(msg: DockObservation) -> None:
+        if record.ended():
+            msg.visible = False
+        relayed.publish(msg)
+
+    graph.node.create_subscription(DockObservation, 'dock/observation', relay, 10)
+    sim_time = {'use_sim_time': True}
+    graph.start('dock_sim', 'sim_node', '--ros-args', '--params-file', str(config / 'sim.yaml'),
+                params={'reset': 'drive', 'real_time_factor': REAL_TIME_FACTOR, 'seed': 1},
+                label='sim')
+    graph.start('dock_perception', 'perception_node', '--ros-args', '--params-file',
+                str(config / 'sim.yaml'), params=sim_time, label='perception')
+    graph.start('dock_learning', 'learner_node', '--ros-args', '--params-file',
+                str(config / 'sim.yaml'), '--params-file', str(config / 'reset_drive.yaml'),
+                '-r', 'dock/observation:=dock/observation_relayed',
+                params={**sim_time, 'max_steps': 3}, label='learner')
+    # A trial of 3 decisions, then 3 s of backing off and 37 search steps of 1.5 s each.
+    graph.spin_until(lambda: record.ended({TrialEvent.OUTCOME_RESET_FAILED}), 200.0,
+                     'the reset giving up')
+    failed = record.ended({TrialEvent.OUTCOME_RESET_FAILED})[0]
+    assert failed.trial == 1 and 'not seen in a full turn' in failed.reason, failed.reason
+    gave_up = time.monotonic()
+    ended = record.ended()[0]
+    searched = [m for _, sim, m in record.commands
+                if stamp_s(ended) < sim < stamp_s(failed) and m.angular.z and not m.linear.x]
+    assert len(searched) > 30, 'the reset turned in place, searching'
+    graph.spin_until(lambda: len(record.truth_after(stamp_s(failed) + CONTROL_PERIOD_S)) > 20,
+                     60.0, '3 simulated seconds after it gave up')
+    after = [m for at, _, m in record.commands if at > gave_up + 0.1]
+    assert len(after) > 5 and all(not (m.linear.x or m.angular.z) for m in after), \
+        'stopped once it gave up, and staying stopped'
+    log = record.log('learner')
+    assert f'the reset after trial {ended.trial} gave up: the square was not seen' in log, log
+    assert len(set(record.truth_after(stamp_s(failed) + CONTROL_PERIOD_S))) == 1, \
+        'the robot stood still'
+    assert record.started(2) is None
+    assert 'new start at' not in record.log('sim')
 
 
 @pytest.fixture(scope='module')
@@ -249,57 +304,3 @@ def test_pause_during_a_reset_stops_the_wheels_and_resume_goes_on(session: Recor
     assert any(at > resumed and m.linear.x < 0 for at, _, m in session.commands), \
         'the reset began again (backing off) before the next trial'
     assert not session.ended({TrialEvent.OUTCOME_RESET_FAILED})
-
-
-def test_a_reset_that_cannot_find_the_square_gives_up_stops_and_says_why(
-        graph: Graph) -> None:
-    """The square covered after trial 1: a full search turn, RESET_FAILED with a reason, stop.
-
-    The learner hears perception through a relay in the probe (its dock/observation remapped),
-    which passes every observation on until the first trial ends and then reports the square
-    as not seen: what perception says of a covered square.
-    """
-    share = find_package_share('dock_bringup')
-    config = share / 'config'
-    graph.env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(config / 'fastdds.xml')
-    record = Record(graph)
-    record.listen()
-    relayed = graph.node.create_publisher(DockObservation, 'dock/observation_relayed', 10)
-
-    def relay(msg: DockObservation) -> None:
-        if record.ended():
-            msg.visible = False
-        relayed.publish(msg)
-
-    graph.node.create_subscription(DockObservation, 'dock/observation', relay, 10)
-    sim_time = {'use_sim_time': True}
-    graph.start('dock_sim', 'sim_node', '--ros-args', '--params-file', str(config / 'sim.yaml'),
-                params={'reset': 'drive', 'real_time_factor': REAL_TIME_FACTOR, 'seed': 1},
-                label='sim')
-    graph.start('dock_perception', 'perception_node', '--ros-args', '--params-file',
-                str(config / 'sim.yaml'), params=sim_time, label='perception')
-    graph.start('dock_learning', 'learner_node', '--ros-args', '--params-file',
-                str(config / 'sim.yaml'), '--params-file', str(config / 'reset_drive.yaml'),
-                '-r', 'dock/observation:=dock/observation_relayed',
-                params={**sim_time, 'max_steps': 3}, label='learner')
-    # A trial of 3 decisions, then 3 s of backing off and 37 search steps of 1.5 s each.
-    graph.spin_until(lambda: record.ended({TrialEvent.OUTCOME_RESET_FAILED}), 200.0,
-                     'the reset giving up')
-    failed = record.ended({TrialEvent.OUTCOME_RESET_FAILED})[0]
-    assert failed.trial == 1 and 'not seen in a full turn' in failed.reason, failed.reason
-    gave_up = time.monotonic()
-    ended = record.ended()[0]
-    searched = [m for _, sim, m in record.commands
-                if stamp_s(ended) < sim < stamp_s(failed) and m.angular.z and not m.linear.x]
-    assert len(searched) > 30, 'the reset turned in place, searching'
-    graph.spin_until(lambda: len(record.truth_after(stamp_s(failed) + CONTROL_PERIOD_S)) > 20,
-                     60.0, '3 simulated seconds after it gave up')
-    after = [m for at, _, m in record.commands if at > gave_up + 0.1]
-    assert len(after) > 5 and all(not (m.linear.x or m.angular.z) for m in after), \
-        'stopped once it gave up, and staying stopped'
-    log = record.log('learner')
-    assert f'the reset after trial {ended.trial} gave up: the square was not seen' in log, log
-    assert len(set(record.truth_after(stamp_s(failed) + CONTROL_PERIOD_S))) == 1, \
-        'the robot stood still'
-    assert record.started(2) is None
-    assert 'new start at' not in record.log('sim')
