@@ -37,6 +37,7 @@ import numpy as np
 import rclpy
 from dock_interfaces.msg import DockObservation, Transition as TransitionMsg, \
     TrialEvent as TrialEventMsg
+from dock_ros.geometry import yaw_from_quaternion
 from dock_ros.params import declare_params, Param, ParamError
 from dock_ros.qos import LATCHED_QOS, SENSOR_SUB_QOS, TRIAL_QOS
 from dock_ros.run import run_node
@@ -283,7 +284,7 @@ class LearnerNode(Node):
 
     def _on_odom(self, msg: Odometry) -> None:
         q = msg.pose.pose.orientation
-        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        yaw = yaw_from_quaternion(q.x, q.y, q.z, q.w)
         self._odom = (self._clock_s(), (msg.pose.pose.position.x, msg.pose.pose.position.y,
                                         yaw))
 
