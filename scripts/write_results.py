@@ -2,8 +2,8 @@
 
 Nothing in those tables is typed by hand: this script replaces what stands between the
 markers `<!-- BEGIN name -->` and `<!-- END name -->` with tables made from
-- the Fig. 5 reproduction: results/bench/learning.json (`make bench`), or an `experiment`
-  summary.json given with --fig5;
+- the Fig. 5 reproduction: results/bench/learning.json (`make bench`: the learners' tables,
+  the targets and the reproduction's time), or an `experiment` summary.json given with --fig5;
 - the fixed policies' success rates per world: results/bench/ceilings.json (`make bench`);
 - the harder world: an `experiment --env-arg preset=wide` summary.json (--wide);
 - the sensitivity study: results/fidelity/sweep.json (scripts/sweep_fidelity.py, --sweep);
@@ -19,8 +19,8 @@ import re
 import sys
 from typing import Any
 
-from dock_learning.algorithms import label, TABULAR_ALGORITHMS
-from dock_learning.experiment import ExperimentConfig, caption_of, plot_curves
+from dock_learning.algorithms import label, PAPER_ALGORITHMS, TABULAR_ALGORITHMS
+from dock_learning.experiment import ExperimentConfig, caption_of, plot_curves, trials_to
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PAPER = {  # Section V.C, in words and as trials to 80% where the paper gives them
@@ -28,42 +28,72 @@ PAPER = {  # Section V.C, in words and as trials to 80% where the paper gives th
     'q_learning': '223 to 80%', 'dyna_q': '180 to 80%',
     'dyna_q_ps': 'between Dyna-Q and LSPI', 'dyna_q_ps_de': 'between Dyna-Q+PS and LSPI',
 }
+POINTS = (15, 35, 100)
+"""Evaluation points of the tables: LSPI+'s and LSPI's targets (15, 35), the ordering's (100)."""
+MEDIAN_AT = 35
+"""The median's column: LSPI's target is a median at 35 trials."""
 
 
 def never(value: int | None) -> str:
     return 'never' if value is None else str(value)
 
 
+def value_at(entry: dict[str, Any], trials: int, series: str = 'success_mean') -> float | None:
+    """A curve's value at an evaluation point, or None if the curve has none there."""
+    c = entry['curve']
+    return c[series][c['trials'].index(trials)] if trials in c['trials'] else None
+
+
 def at(entry: dict[str, Any], trials: int) -> str:
     """Mean +- 95% half-width at an evaluation point, or '' if the curve has none there."""
-    c = entry['curve']
-    if trials not in c['trials']:
+    mean = value_at(entry, trials)
+    if mean is None:
         return ''
-    i = c['trials'].index(trials)
-    return f'{c["success_mean"][i]:.2f} +- {c["success_ci95"][i]:.2f}'
+    return f'{mean:.2f} +- {value_at(entry, trials, "success_ci95"):.2f}'
 
 
-def learner_table(summary: dict[str, Any], points: tuple[int, ...]) -> str:
-    """Trials to 80% (first, sustained), to 90%, means at points, the paper's figure."""
+def median(entry: dict[str, Any], trials: int) -> str:
+    """The median over seeds at an evaluation point, or '' if the curve has none there."""
+    value = value_at(entry, trials, 'success_median')
+    return '' if value is None else f'{value:.2f}'
+
+
+def first(entry: dict[str, Any], level: float, series: str = 'success_mean') -> int | None:
+    """The first evaluation point at which a curve reaches level, or None."""
+    c = entry['curve']
+    return trials_to(c['trials'], c[series], level)
+
+
+def near_best(entry: dict[str, Any], margin: float = 0.02) -> int | None:
+    """The first evaluation point whose mean is within margin of the final mean."""
+    return first(entry, entry['curve']['success_mean'][-1] - margin)
+
+
+def learner_table(summary: dict[str, Any], points: tuple[int, ...] = POINTS) -> str:
+    """Trials to 80% (first, sustained), to 90%, means at points and at the end, the paper."""
+    final = summary['algorithms'][next(iter(summary['algorithms']))]['curve']['trials'][-1]
     head = ['learner', 'first 80%', '80% sustained (3 in a row)', 'first 90%',
-            *[f'mean at {p}' for p in points], 'paper (Section V.C)']
+            *[f'mean at {p}' for p in points], f'final ({final})', f'median at {MEDIAN_AT}',
+            'paper (Section V.C)']
     lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
     for name, e in summary['algorithms'].items():
         lines.append('| ' + ' | '.join([
             e.get('label', label(name)), never(e['trials_to_80']),
             never(e['trials_to_80_sustained']), never(e['trials_to_90']),
-            *[at(e, p) for p in points], PAPER.get(name, '')]) + ' |')
+            *[at(e, p) for p in points], at(e, e['curve']['trials'][-1]),
+            median(e, MEDIAN_AT), PAPER.get(name, '')]) + ' |')
     return '\n'.join(lines)
 
 
 def targets_table(summary: dict[str, Any]) -> str:
-    """The tabular learners' targets of the reproduction, each checked on the figures."""
+    """The reproduction's targets, each checked on the run's figures."""
     a = summary['algorithms']
-    if not set(TABULAR_ALGORITHMS) <= set(a):
-        return '(the tabular learners were not in this run)'
+    missing = sorted(set(PAPER_ALGORITHMS) - set(a))
+    if missing:
+        return f'(not in this run: {", ".join(missing)})'
     sus = {n: a[n]['trials_to_80_sustained'] for n in TABULAR_ALGORITHMS}
-    c100 = {n: a[n]['curve']['success_mean'][a[n]['curve']['trials'].index(100)]
-            for n in TABULAR_ALGORITHMS}
+    c100 = {n: value_at(a[n], 100) for n in PAPER_ALGORITHMS}
+    half = {n: value_at(a[n], 100, 'success_ci95') for n in ('q_learning', 'lspi')}
 
     def within(v, lo, hi):
         return v is not None and lo <= v <= hi
@@ -72,6 +102,11 @@ def targets_table(summary: dict[str, Any]) -> str:
         return x is not None and (y is None or x <= y)
 
     q, d, ps, de = (sus[n] for n in TABULAR_ALGORITHMS)
+    lspi_90 = first(a['lspi'], 0.9, 'success_median')
+    plus_90 = first(a['lspi_plus'], 0.9)
+    best = {n: near_best(a[n]) for n in ('lspi', 'lspi_plus')}
+    order = ('q_learning', 'dyna_q', 'dyna_q_ps', 'dyna_q_ps_de', 'lspi', 'lspi_plus')
+    v = [c100[n] for n in order]
     rows = [
         ('Q-learning sustains 80% within 150-300 trials (paper 223)', never(q),
          within(q, 150, 300)),
@@ -79,12 +114,46 @@ def targets_table(summary: dict[str, Any]) -> str:
          within(d, 100, 240) and no_later(d, q) and d != q),
         ('Dyna-Q+PS no later than Dyna-Q', never(ps), no_later(ps, d)),
         ('Dyna-Q+PS+DE no later than Dyna-Q', never(de), no_later(de, d)),
-        ('at trial 100: Q-learning < Dyna-Q <= Dyna-Q+PS <= Dyna-Q+PS+DE',
-         ' / '.join(f'{c100[n]:.3f}' for n in TABULAR_ALGORITHMS),
-         c100['q_learning'] < c100['dyna_q'] <= c100['dyna_q_ps'] <= c100['dyna_q_ps_de']),
+        ('LSPI median greedy success >= 0.9 by trial 35 (paper about 31)',
+         f'first at {never(lspi_90)}; median at 35: '
+         f'{value_at(a["lspi"], 35, "success_median"):.2f}',
+         lspi_90 is not None and lspi_90 <= 35),
+        ("LSPI+ (the paper's information) mean >= 0.9 by trial 15 (paper about 25)",
+         f'first at {never(plus_90)}; mean at 15: {value_at(a["lspi_plus"], 15):.2f}',
+         plus_90 is not None and plus_90 <= 15),
+        ('LSPI+ within 0.02 of its final mean no later than LSPI',
+         f'{never(best["lspi_plus"])} / {never(best["lspi"])}',
+         no_later(best['lspi_plus'], best['lspi'])),
+        ('at trial 100: Q-learning < Dyna-Q <= Dyna-Q+PS <= Dyna-Q+PS+DE < LSPI <= LSPI+',
+         ' / '.join(f'{x:.3f}' for x in v),
+         v[0] < v[1] <= v[2] <= v[3] < v[4] <= v[5]),
+        ("at trial 100: Q-learning's and LSPI's 95% intervals apart",
+         f'{c100["q_learning"]:.2f} +- {half["q_learning"]:.2f} / '
+         f'{c100["lspi"]:.2f} +- {half["lspi"]:.2f}',
+         c100['q_learning'] + half['q_learning'] < c100['lspi'] - half['lspi']),
     ]
     lines = ['| target | measured | met? |', '|---|---|---|']
     lines += [f'| {t} | {m} | {"yes" if ok else "**no**"} |' for t, m, ok in rows]
+    return '\n'.join(lines)
+
+
+def runtime_table(record: dict[str, Any], cores: int) -> str:
+    """The bench's reproduction times (results/bench/learning.json's results) as a table.
+
+    CPU time over the cores is what the wall time would be on that many free cores with the
+    work spread evenly: a bound from below, not a measurement of it.
+    """
+    c = record['config']
+    lines = ['| run | wall (s) | CPU time (s) | CPU time / cores (s) | load average (1 min) '
+             'before / after | worker processes | target |', '|---|---|---|---|---|---|---|']
+    for key, what, target in (
+            ('reproduction', f'the {len(c["algorithms"]) - 1} learners of Fig. 5', '< 120'),
+            ('known_task', f'{label(c["algorithms"][-1])}, after it', '')):
+        t = record[key]
+        lines.append(f'| {what} x {c["seeds"]} seeds x {c["trials"]} trials | '
+                     f'{t["wall_s"]:.0f} | {t["cpu_s"]:.0f} | {t["cpu_s"] / cores:.0f} | '
+                     f'{t["load_before"]:.1f} / {t["load_after"]:.1f} | {record["jobs"]} | '
+                     f'{target} |')
     return '\n'.join(lines)
 
 
@@ -127,7 +196,7 @@ def load_summary(path: pathlib.Path) -> tuple[dict[str, Any], dict[str, Any]]:
     data = json.loads(path.read_text())
     if 'results' in data:  # results/bench/learning.json
         r = data['results']
-        return r['summary'], r
+        return r['summary'], {**r, 'cpus': data['machine']['cpus']}
     return data, {}
 
 
@@ -149,20 +218,27 @@ def main(argv: list[str] | None = None) -> int:
                    help="a learner table from another experiment's summary.json into the "
                         'block of that name in docs/results.md (repeatable)')
     args = p.parse_args(argv)
-    points = (50, 100, 200, 300)
-    summary, _ = load_summary(pathlib.Path(args.fig5))
-    wide, _ = load_summary(pathlib.Path(args.wide))
-    blocks = {
-        'fig5': learner_table(summary, points),
-        'targets': targets_table(summary),
-        'wide': learner_table(wide, points),
-    }
+    blocks, figures = {}, {}
+    fig5_path, wide_path = pathlib.Path(args.fig5), pathlib.Path(args.wide)
+    if fig5_path.exists():
+        summary, bench = load_summary(fig5_path)
+        blocks.update(fig5=learner_table(summary), targets=targets_table(summary))
+        if bench:
+            blocks['runtime'] = runtime_table(bench, bench['cpus'])
+        figures['fig5.png'] = summary
+    if wide_path.exists():
+        blocks['wide'] = learner_table(load_summary(wide_path)[0])
+        figures['fig5_wide.png'] = load_summary(wide_path)[0]
+    for path in (fig5_path, wide_path):
+        if not path.exists():
+            print(f'{path} not found: its blocks and figure are left as they are')
     for item in args.extra:
         name, _, path = item.partition('=')
-        blocks[name] = learner_table(load_summary(pathlib.Path(path))[0], points)
+        blocks[name] = learner_table(load_summary(pathlib.Path(path))[0])
     fill(ROOT / 'docs' / 'results.md', blocks)
-    figure(summary, ROOT / 'docs' / 'fig5.png')
-    figure(wide, ROOT / 'docs' / 'fig5_wide.png')
+    written = sorted(blocks)
+    for name, data in figures.items():
+        figure(data, ROOT / 'docs' / name)
     blocks = {}
     ceilings_path = pathlib.Path(args.ceilings)
     if ceilings_path.exists():
@@ -171,7 +247,8 @@ def main(argv: list[str] | None = None) -> int:
     if sweep_path.exists():
         blocks['sweep'] = sweep_table(json.loads(sweep_path.read_text()))
     fill(ROOT / 'docs' / 'fidelity.md', blocks)
-    print('wrote docs/results.md, docs/fidelity.md, docs/fig5.png, docs/fig5_wide.png')
+    print(f'wrote docs/results.md ({", ".join(written)}), docs/fidelity.md'
+          + ''.join(f', docs/{name}' for name in figures))
     return 0
 
 

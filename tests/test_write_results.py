@@ -1,0 +1,79 @@
+"""scripts/write_results.py: the tables of docs/results.md, checked on made-up curves."""
+
+import importlib.util
+import pathlib
+
+from dock_learning.algorithms import label
+from dock_learning.experiment import trials_sustained, trials_to
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SPEC = importlib.util.spec_from_file_location('write_results',
+                                              ROOT / 'scripts' / 'write_results.py')
+write_results = importlib.util.module_from_spec(SPEC)
+SPEC.loader.exec_module(write_results)
+TRIALS = list(range(0, 301, 5))
+# Each made-up curve rises linearly from 0 to a level, reached at a trial: (trial, level).
+# These meet every target (Q-learning's 80% at 190, Dyna-Q's at 140, ..., LSPI's 0.9 at 30).
+MEETS = {'q_learning': (200, 0.85), 'dyna_q': (150, 0.88), 'dyna_q_ps': (120, 0.89),
+         'dyna_q_ps_de': (100, 0.90), 'lspi': (30, 0.92), 'lspi_plus': (10, 0.95),
+         'lspi_plus_known_task': (5, 0.97)}
+
+
+def entry(name: str, step: int, level: float) -> dict:
+    mean = [level * min(1.0, t / step) for t in TRIALS]
+    return {'label': label(name), 'trials_to_80': trials_to(TRIALS, mean, 0.8),
+            'trials_to_80_sustained': trials_sustained(TRIALS, mean, 0.8),
+            'trials_to_90': trials_to(TRIALS, mean, 0.9),
+            'curve': {'trials': TRIALS, 'success_mean': mean, 'success_median': mean,
+                      'success_ci95': [0.01] * len(TRIALS)}}
+
+
+def summary(**changed: tuple[int, float]) -> dict:
+    return {'algorithms': {n: entry(n, *changed.get(n, v)) for n, v in MEETS.items()}}
+
+
+def verdicts(table: str) -> list[str]:
+    return [line.rsplit('|', 2)[1].strip() for line in table.splitlines()[2:]]
+
+
+def test_every_target_is_met_by_curves_that_meet_it() -> None:
+    assert verdicts(write_results.targets_table(summary())) == ['yes'] * 9
+
+
+@pytest.mark.parametrize('changed, row', [
+    ({'dyna_q': (90, 0.88)}, 1),  # sustains 80% before the 100-240 window
+    ({'lspi': (40, 0.92)}, 4),  # median reaches 0.9 after trial 35
+    ({'lspi_plus': (20, 0.95)}, 5),  # LSPI+ reaches 0.9 after trial 15
+    ({'lspi_plus': (35, 0.95)}, 6),  # LSPI+ near its best later than LSPI
+    ({'lspi': (30, 0.85)}, 7),  # LSPI below Dyna-Q+PS+DE at trial 100
+])
+def test_a_missed_target_is_marked(changed: dict, row: int) -> None:
+    marks = verdicts(write_results.targets_table(summary(**changed)))
+    assert marks[row] == '**no**'
+
+
+def test_intervals_that_overlap_are_a_miss() -> None:
+    s = summary(q_learning=(50, 0.85))
+    s['algorithms']['q_learning']['curve']['success_ci95'] = [0.05] * len(TRIALS)
+    s['algorithms']['lspi']['curve']['success_ci95'] = [0.05] * len(TRIALS)
+    assert verdicts(write_results.targets_table(s))[8] == '**no**'
+
+
+def test_the_known_task_row_is_never_lspi_plus() -> None:
+    table = write_results.learner_table(summary())
+    names = [line.split('|')[1].strip() for line in table.splitlines()[2:]]
+    assert names.count('LSPI+') == 1
+    assert 'LSPI+ (knows the task)' in names
+    assert 'final (300)' in table.splitlines()[0]
+
+
+def test_runtime_table_divides_cpu_time_by_the_cores() -> None:
+    times = {'wall_s': 300.0, 'cpu_s': 180.0, 'load_before': 3.0, 'load_after': 4.5}
+    record = {'config': {'algorithms': [*MEETS], 'seeds': 20, 'trials': 300}, 'jobs': 2,
+              'reproduction': times, 'known_task': times}
+    rows = write_results.runtime_table(record, 2).splitlines()[2:]
+    cells = [c.strip() for c in rows[0].split('|')[1:-1]]
+    assert cells[:5] == ['the 6 learners of Fig. 5 x 20 seeds x 300 trials', '300', '180',
+                         '90', '3.0 / 4.5']
+    assert rows[1].startswith('| LSPI+ (knows the task), after it')
