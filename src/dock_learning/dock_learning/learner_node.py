@@ -42,7 +42,7 @@ from dock_task.starts import START_PRESETS
 from dock_task.task import STEP_REWARD_READINGS
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock, ClockType, JumpThreshold, TimeJump
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -225,6 +225,9 @@ class LearnerNode(Node):
         self._ended = False
         self.create_timer(config.control_period_s, self._on_decision)
         self.create_timer(1.0 / p.cmd_rate_hz, self._on_command)
+        self._clock_jump = self.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1),
+                          on_clock_change=False), post_callback=self._on_clock_jump)
         self.get_logger().info(
             f'learning with {p.algorithm}, resuming after trial {self.trials.trial} '
             f'({self.trials.agent.steps} samples)' if self.trials.trial else
@@ -285,6 +288,19 @@ class LearnerNode(Node):
 
     def _on_hazard(self, name: str, msg: Bool) -> None:
         self._hazards[name] = bool(msg.data)
+
+    @_whole
+    def _on_clock_jump(self, jump: TimeJump) -> None:
+        """The ROS clock went back (a restarted simulator, a replayed bag): start again on it."""
+        running = self.trials.trial if self.trials.in_trial else None
+        events = self.trials.clock_reset(self._now_s())
+        self._publish(events)
+        if events:
+            self._on_command()
+        self.get_logger().warning(
+            f'the clock went back {-jump.delta.nanoseconds * 1e-9:.3f} s'
+            + (f': trial {running} interrupted' if running else '')
+            + '; trials go on on the new clock')
 
     def _on_decision(self) -> None:
         self._decision_due = True

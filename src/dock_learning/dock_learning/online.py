@@ -533,6 +533,24 @@ class OnlineTrials:
             self._phase, self._ended_t = _Phase.WAITING, t
         return True
 
+    def clock_reset(self, t: float) -> list[Event]:
+        """The clock went back to t (a restarted simulator, a bag played again).
+
+        Times on the old clock mean nothing on the new one: the trial running is interrupted
+        (a restarted simulator puts the robot at a new start, so no sample may span the
+        jump), the newest observation is forgotten, and the restart delay counts from t, not
+        from a trial end the new clock would take as long to reach as the old one ran.
+        """
+        events = self._end(t, Outcome.INTERRUPTED, 0.0, None, terminated=False,
+                           reason='the clock went back') \
+            if self._phase == _Phase.TRIAL else []
+        self._obs = None
+        if self._phase == _Phase.SEARCHING:
+            self._phase = _Phase.WAITING
+        if self._phase == _Phase.WAITING:
+            self._ended_t = t
+        return events
+
     def _search_command(self, t: float) -> tuple[float, float]:
         """Turn in place by one search step, then hold still for a control period to look."""
         c = self.config

@@ -13,6 +13,7 @@ from typing import Any, Iterator, NamedTuple
 
 import pytest
 import rclpy
+from builtin_interfaces.msg import Time
 from dock_interfaces.msg import DockObservation, Transition as TransitionMsg, \
     TrialEvent as TrialEventMsg
 from dock_ros.params import ParamError
@@ -23,6 +24,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Bool
 
 from dock_learning.learner_node import _signals_held, LearnerNode, NODE_PARAMS, TRIAL_PARAMS
@@ -212,6 +214,51 @@ def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
             c.linear.x == 0.0 and c.angular.z == 0.0 for c in commands[-10:]), every=publish), \
             'stopped after the reset gave up'
         assert len(transitions) == node.trials.agent.steps > 0, 'none while resetting'
+    finally:
+        rig.close()
+
+
+def test_a_clock_that_goes_back_interrupts_the_trial_and_trials_go_on(context: Context) -> None:
+    """On sim time, /clock going from 200 s back to 0 s (a restarted sim_node) mid-trial.
+
+    The trial is interrupted with the reason, and the next one starts on the new clock
+    (before, it waited until the new clock had caught up with the old trial end).
+    """
+    node = learner(context, use_sim_time=True, algorithm='q_learning', eval_every=0,
+                   control_period_s=0.2, cmd_rate_hz=20.0, max_decision_age_s=0.5)
+    rig = Rig(context, node)
+    try:
+        trials = []
+        rig.probe.create_subscription(TrialEventMsg, 'dock/trial', trials.append, TRIAL_QOS)
+        clock = rig.probe.create_publisher(ClockMsg, '/clock', 10)
+        observations = rig.probe.create_publisher(DockObservation, 'dock/observation', 10)
+        sim_ns = [200_000_000_000]
+        last = [0.0]
+
+        def tick() -> None:
+            if time.monotonic() - last[0] < 0.05:
+                return
+            last[0] = time.monotonic()
+            sim_ns[0] += 50_000_000
+            stamp = Time(sec=sim_ns[0] // 10**9, nanosec=sim_ns[0] % 10**9)
+            clock.publish(ClockMsg(clock=stamp))
+            msg = DockObservation(visible=True, alpha=0.0, distance=2.0)
+            msg.header.stamp = stamp
+            observations.publish(msg)
+
+        assert rig.spin_until(lambda: clock.get_subscription_count() > 0
+                              and observations.get_subscription_count() > 0)
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_STARTED
+                                          for t in trials), every=tick)
+        sim_ns[0] = 0
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_INTERRUPTED
+                                          for t in trials), every=tick)
+        interrupted = next(t for t in trials if t.outcome == TrialEventMsg.OUTCOME_INTERRUPTED)
+        assert (interrupted.trial, interrupted.reason) == (1, 'the clock went back')
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_STARTED
+                                          and t.trial == 2 for t in trials), every=tick), \
+            'the next trial starts on the new clock'
+        assert sim_ns[0] < 10 * 10**9
     finally:
         rig.close()
 

@@ -213,6 +213,28 @@ def journal_lines(folder: pathlib.Path) -> list[str]:
     return (folder / 'samples.jsonl').read_text().splitlines()
 
 
+def test_a_clock_that_goes_back_interrupts_the_trial_and_the_next_starts_on_the_new_one(
+) -> None:
+    """A restarted simulator's clock starts again near 0 while a trial runs at t = 205.
+
+    The trial is interrupted (no sample spans the jump), the robot stopped, and the next trial
+    starts on the new clock's first sight, not once the new clock has reached 205.
+    """
+    trials = OnlineTrials(agent(), CONFIG)
+    run_to_goal(trials, 200.0)
+    trials.observe(205.0, True, 0.0, 2.0)
+    assert trials.decide(205.0)[0].outcome == Outcome.STARTED
+    steps = trials.agent.steps
+    events = trials.clock_reset(0.05)
+    assert [(e.trial, e.outcome, e.reason) for e in events] == [
+        (2, Outcome.INTERRUPTED, 'the clock went back')]
+    assert trials.command(0.1)[0] == (0.0, 0.0)
+    trials.observe(1.0, True, 0.1, 1.5)
+    started = trials.decide(1.0)
+    assert [(e.trial, e.outcome) for e in started] == [(3, Outcome.STARTED)]
+    assert trials.agent.steps == steps, 'nothing learned across the jump'
+
+
 def test_freshness_is_judged_by_arrival_not_by_the_stamp() -> None:
     """An observation stamped 8 s ahead, then silence: a stop obs_timeout_s after it arrived."""
     trials = OnlineTrials(agent(), CONFIG)
