@@ -10,13 +10,14 @@ drawn from the seed kills and restarts every node (SIGKILL and SIGTERM), drops a
 the link, injects garbage, publishes corrupt and oversized images, and bursts of observations
 stamped 8 s in the future.
 
-Measured and printed (and written to results/soak/soak.json, and docs/reliability.md's table):
+Measured and printed (and written to results/soak/soak.json; `--table` puts its table in
+docs/reliability.md, which says what each figure means):
 - samples lost: learning transitions the learner acted on (dock/transition) that are not in
-  its journal (must be 0), beside both counts;
-- the longest time the simulated robot moved with no fresh command: the robot's true motion
-  (sim/ground_truth) while the newest cmd_vel is older than the time since (must stay under
-  the 0.5 s watchdog plus one 0.1 s tick; measured to the truth's 0.1 s period, so an upper
-  bound);
+  its journal (must be 0), beside both counts and the samples of the agent the journal
+  resumes;
+- the longest time the simulated robot moved (sim/ground_truth) with no cmd_vel since (must
+  stay under the 0.5 s watchdog plus one 0.1 s tick; an upper bound at the truth's 0.1 s
+  period), and, for information, with only stop commands since;
 - restarts survived: every restarted node was running again when next looked at;
 - the final greedy success of each session's agent in dock_sim (500 trials), the disturbed
   one against the undisturbed one's 95% interval.
@@ -32,12 +33,15 @@ import os
 import pathlib
 import select
 import signal
+import subprocess
 import sys
 import threading
 import time
 import tty
+from typing import Any
 
 import numpy as np
+import yaml
 from dock_interfaces.msg import DockObservation, Transition, TrialEvent
 from dock_ros.qos import TRIAL_QOS
 from geometry_msgs.msg import Twist
@@ -45,6 +49,7 @@ from sensor_msgs.msg import Image
 
 from dock_sim.bringup import (exit_on_sigterm, graph_env, launch_file, next_domain_id, Process,
                               start_launch, stop_all)
+from dock_sim.launch_xml import find_package_share
 from dock_sim.ros_probe import Probe
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -147,42 +152,88 @@ class SerialRelay:
                             pass
 
 
+TELEPORT_S = 1.0
+"""After a trial end, the simulator puts the robot at a new start: no motion is judged so long."""
+
+SIM_START_S = 3.0
+"""After a simulator restart, its first pose and the resets it makes for the trial ends it
+finds on dock/trial (transient-local) are teleports, not motion: judged again after this."""
+
+
+def _received_s(info: dict) -> float:
+    """When the middleware received a message (system clock).
+
+    The probe's own delays, spinning the other session, do not stretch what it measures.
+    """
+    return info['received_timestamp'] * 1e-9
+
+
 @dataclasses.dataclass
 class Watch:
-    """What the soak's probe measures on one session's topics (wall clock)."""
+    """What the soak's probe measures on one session's topics (receive times, system clock)."""
 
+    start_s: float = dataclasses.field(default_factory=time.time)
     last_cmd_s: float = -math.inf
+    last_moving_cmd_s: float = -math.inf
     last_truth: tuple[float, float, float] | None = None
+    truth_stamp_ns: int = 0
+    judge_from_s: float = -math.inf
+    sim_restarted: bool = False
     longest_uncommanded_s: float = 0.0
+    longest_uncommanded_at_s: float | None = None
+    longest_after_stop_s: float = 0.0
+    longest_after_stop_at_s: float | None = None
+    longest_cmd_gap_s: float = 0.0
+    longest_truth_gap_s: float = 0.0
     learning_transitions: set = dataclasses.field(default_factory=set)
     ended_learning_trials: set = dataclasses.field(default_factory=set)
 
-    def on_cmd(self, msg: Twist) -> None:
-        self.last_cmd_s = time.monotonic()
+    def on_cmd(self, msg: Twist, info: dict) -> None:
+        now = _received_s(info)
+        if self.last_cmd_s > -math.inf:
+            self.longest_cmd_gap_s = max(self.longest_cmd_gap_s, now - self.last_cmd_s)
+        self.last_cmd_s = now
+        if msg.linear.x != 0.0 or msg.angular.z != 0.0:
+            self.last_moving_cmd_s = self.last_cmd_s
 
-    def on_truth(self, msg: DockObservation) -> None:
-        now = time.monotonic()
+    def on_truth(self, msg: DockObservation, info: dict) -> None:
+        now = _received_s(info)
+        self.truth_stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if self.sim_restarted:
+            self.sim_restarted, self.last_truth = False, None
+            self.judge_from_s = max(self.judge_from_s, now + SIM_START_S)
         if self.last_truth is not None:
+            self.longest_truth_gap_s = max(self.longest_truth_gap_s, now - self.last_truth[0])
+        if self.last_truth is not None and now >= self.judge_from_s:
             t0, alpha0, distance0 = self.last_truth
-            moved = abs(msg.distance - distance0) > 2e-4 or abs(msg.alpha - alpha0) > 2e-4
-            if moved and self.last_cmd_s < t0:
-                self.longest_uncommanded_s = max(self.longest_uncommanded_s,
-                                                 now - self.last_cmd_s)
+            if abs(msg.distance - distance0) > 2e-4 or abs(msg.alpha - alpha0) > 2e-4:
+                # Moved since t0 with no command at all since then: measured from the newest.
+                if self.last_cmd_s < t0 and now - self.last_cmd_s > self.longest_uncommanded_s:
+                    self.longest_uncommanded_s = now - self.last_cmd_s
+                    self.longest_uncommanded_at_s = now - self.start_s
+                # Moved since t0 though every command since then said stop.
+                if (self.last_moving_cmd_s < t0
+                        and now - self.last_moving_cmd_s > self.longest_after_stop_s):
+                    self.longest_after_stop_s = now - self.last_moving_cmd_s
+                    self.longest_after_stop_at_s = now - self.start_s
         self.last_truth = (now, msg.alpha, msg.distance)
 
     def on_transition(self, msg: Transition) -> None:
         if msg.learning:
             self.learning_transitions.add((msg.trial, msg.step))
 
-    def on_trial(self, msg: TrialEvent) -> None:
-        if msg.learning and msg.outcome != TrialEvent.OUTCOME_STARTED:
-            self.ended_learning_trials.add(msg.trial)
+    def on_trial(self, msg: TrialEvent, info: dict) -> None:
+        if msg.outcome != TrialEvent.OUTCOME_STARTED:
+            self.judge_from_s = max(self.judge_from_s, _received_s(info) + TELEPORT_S)
+            if msg.learning:
+                self.ended_learning_trials.add(msg.trial)
 
 
 class Session:
     """One serial-sim graph with a relay in the link, watched by a probe."""
 
-    def __init__(self, name: str, out: pathlib.Path, args: argparse.Namespace) -> None:
+    def __init__(self, name: str, out: pathlib.Path, args: argparse.Namespace,
+                 params_file: pathlib.Path) -> None:
         self.name, self.out = name, out
         out.mkdir(parents=True, exist_ok=True)
         self.domain = next_domain_id()
@@ -194,10 +245,13 @@ class Session:
                                  np.random.default_rng(args.seed + 1))
         self.launch_args = {'serial_link': str(self.robot_link),
                             'driver_port': str(self.driver_link), 'seed': args.seed,
-                            'algorithm': args.algorithm, 'checkpoint_dir': str(self.checkpoint)}
+                            'algorithm': args.algorithm, 'checkpoint_dir': str(self.checkpoint),
+                            'params_file': str(params_file)}
         self.processes: dict[str, Process] = {}
         self.restarts = 0
         self.survived = 0
+        self.exits: list[dict[str, object]] = []
+        """How each killed node ended: name, signal, exit code."""
         self._restarted: set[str] = set()
         self.probe = Probe(self.domain, f'soak_{name}')
         self.watch = Watch()
@@ -221,11 +275,14 @@ class Session:
         self._look_at(name)
         old.signal(sig)
         try:
-            old.wait(10.0)
-        except Exception:
-            old.stop()
+            code = old.wait(10.0)
+        except subprocess.TimeoutExpired:
+            code = None
+        old.stop()
+        self.exits.append({'node': name, 'signal': signal.Signals(sig).name, 'exit': code})
         if name == 'sim':
             self.robot_link.unlink(missing_ok=True)
+            self.watch.sim_restarted = True
         self.restarts += 1
         self._restarted.add(name)
         log = self.out / f'{name}-{self.restarts}.log'
@@ -273,7 +330,8 @@ def inject(session: Session, fault: str, rng: np.random.Generator) -> str:
             session.image_pub.publish(msg)
         return 'a short, a bgra8 and a 4000x3000 image'
     if fault == 'future_observations':
-        stamp = session.probe.node.get_clock().now().nanoseconds + 8_000_000_000
+        # 8 s ahead of the graph's clock (sim time, from sim/ground_truth's stamps).
+        stamp = session.watch.truth_stamp_ns + 8_000_000_000
         for _ in range(20):
             msg = DockObservation(visible=True, alpha=0.05, distance=1.0)
             msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
@@ -282,30 +340,63 @@ def inject(session: Session, fault: str, rng: np.random.Generator) -> str:
     raise ValueError(fault)
 
 
+def soak_params(out: pathlib.Path) -> pathlib.Path:
+    """The simulated graphs' parameter file with the learner's evaluation trials off.
+
+    The sessions only learn: their agents are evaluated afterwards in dock_sim, many more
+    trials than the graph could run, the same starts for both.
+    """
+    params = yaml.safe_load((find_package_share('dock_bringup') / 'config' / 'sim.yaml')
+                            .read_text(encoding='utf-8'))
+    params['/**/learner']['ros__parameters']['eval_every'] = 0
+    path = out / 'params.yaml'
+    path.write_text(yaml.safe_dump(params), encoding='utf-8')
+    return path
+
+
 def journal_keys(checkpoint: pathlib.Path) -> set[tuple[int, int]]:
     """(trial, step) of every journaled sample, steps counted per trial as the learner does."""
     keys, steps = set(), {}
     path = checkpoint / 'samples.jsonl'
     if not path.exists():
         return keys
-    for line in path.read_text(encoding='utf-8').splitlines():
+    for line in path.read_text(encoding='utf-8', errors='replace').splitlines():
         try:
             sample = json.loads(line)
         except json.JSONDecodeError:
             continue
+        if not isinstance(sample, dict) or not isinstance(sample.get('trial'), int):
+            continue
         trial = sample['trial']
-        steps[trial] = sample.get('step', steps.get(trial, 0) + 1)
+        steps[trial] = steps.get(trial, 0) + 1
         keys.add((trial, steps[trial]))
     return keys
 
 
-def greedy_success(checkpoint: pathlib.Path, trials: int, seed: int) -> float:
-    """The saved agent's greedy success in dock_sim's world (the sim_node's configuration)."""
-    from dock_learning.algorithms import load_agent
+def final_agent(checkpoint: pathlib.Path, algorithm: str, seed: int) -> tuple[Any, dict]:
+    """The session's agent as a learner restarted on its checkpoint would resume it.
+
+    The journal is the truth: the samples of a trial cut short at the end, which agent.npz
+    never saw, are replayed. Returns the agent and what the checkpoint held.
+    """
+    from dock_learning.algorithms import make_agent
+    from dock_learning.online import Checkpoint, OnlineTrials, TrialConfig
+    reports: list[str] = []
+    config = TrialConfig()
+    fresh = make_agent(algorithm, config.observation_low, config.observation_high, 2,
+                       np.random.default_rng(seed), config.reward_model)
+    store = Checkpoint(checkpoint, lambda kind, message: reports.append(message))
+    trials = OnlineTrials.resume(store, fresh, config)
+    held = {'journal_lines_unusable': len(store.skipped_lines),
+            'samples_learned': trials.agent.steps, 'checkpoint_reports': reports}
+    store.close()
+    return trials.agent, held
+
+
+def greedy_success(agent: Any, trials: int, seed: int) -> float:
+    """An agent's greedy success in dock_sim's world (the sim_node's configuration)."""
     from dock_learning.experiment import evaluate
     from dock_sim import make_env
-    from dock_task.task import TaskConfig
-    agent = load_agent(checkpoint / 'agent.npz', TaskConfig().reward_model)
     env = make_env(seed=seed)
     return float(evaluate(env, agent, trials, seed, env.config.max_steps)[0])
 
@@ -316,6 +407,69 @@ def wilson(p: float, n: int) -> tuple[float, float]:
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
     return centre - half, centre + half
+
+
+ROWS = (
+    ('learning_trials', 'learning trials ended (dock/trial)'),
+    ('transitions_acted_on', 'learning transitions acted on (dock/transition)'),
+    ('samples_journaled', 'samples journaled (samples.jsonl)'),
+    ('samples_lost', 'samples lost (acted on, not journaled)'),
+    ('samples_learned', 'samples in the final agent (journal replayed)'),
+    ('journal_lines_unusable', 'journal lines unusable'),
+    ('longest_uncommanded_motion_s', 'longest motion with no cmd_vel since, s'),
+    ('longest_motion_after_stop_s', 'longest motion with only stops since, s'),
+    ('longest_cmd_vel_gap_s', 'longest gap between two cmd_vel, s'),
+    ('longest_ground_truth_gap_s', 'longest gap between two poses, s'),
+    ('restarts', 'nodes killed and restarted'),
+    ('restarts_survived', 'restarts survived'),
+    ('sigterm_exits_not_0', 'SIGTERM exits other than 0'),
+    ('greedy_success', 'greedy success in dock_sim'),
+    ('greedy_success_ci95', '95% interval'),
+)
+"""The table's rows: a key of soak.json's sessions and what it means."""
+
+TABLE_BEGIN = '<!-- soak table: written by scripts/soak.py --table results/soak/soak.json -->'
+TABLE_END = '<!-- end of soak table -->'
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, float):
+        return f'{value:.3f}'
+    if isinstance(value, (list, tuple)) and value and isinstance(value[0], float):
+        return '[' + ', '.join(f'{v:.3f}' for v in value) + ']'
+    return str(value)
+
+
+def table(results: dict[str, Any]) -> str:
+    """The Markdown table of a soak's results, with what was run and the verdict."""
+    calm, chaos = results['calm'], results['chaos']
+    lines = ['| | undisturbed | chaos |', '|---|---|---|']
+    lines += [f'| {label} | {_cell(calm[key])} | {_cell(chaos[key])} |' for key, label in ROWS]
+    verdict = ', '.join(f'{k} {"yes" if v else "NO"}' for k, v in results['verdict'].items())
+    return '\n'.join(lines) + (
+        f"\n\n{len(results['faults'])} faults injected; verdict: {verdict}.")
+
+
+def write_table(results: dict[str, Any], doc: pathlib.Path) -> None:
+    """Put the table, the command and its settings between doc's soak-table markers."""
+    text = doc.read_text(encoding='utf-8')
+    begin, end = text.index(TABLE_BEGIN) + len(TABLE_BEGIN), text.index(TABLE_END)
+    load = results['load_average']
+    block = (f"\n`{results['command']}` on {results['date']} (commit {results['commit']}), "
+             f"seed {results['seed']}, {results['trials']} learning trials per session, a "
+             f"fault every {results['fault_every_s']} s on average, {results['eval_trials']} "
+             f"greedy trials each; {results['wall_s']:.0f} s of wall time, load average "
+             f"{load['mean']:.1f} (max {load['max']:.1f}) on {os.cpu_count()} cores.\n\n"
+             f'{table(results)}\n')
+    doc.write_text(text[:begin] + block + text[end:], encoding='utf-8')
+
+
+def _commit() -> str:
+    try:
+        return subprocess.run(['git', 'describe', '--always', '--dirty'], cwd=ROOT,
+                              check=True, capture_output=True, text=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return 'unknown'
 
 
 def main() -> int:
@@ -331,13 +485,28 @@ def main() -> int:
     parser.add_argument('--eval-trials', type=int, default=500,
                         help='greedy trials of the final evaluation (default: 500)')
     parser.add_argument('--out', type=pathlib.Path, default=ROOT / 'results' / 'soak')
+    parser.add_argument('--table', type=pathlib.Path, metavar='SOAK_JSON',
+                        help='run nothing: write the table of this soak.json into '
+                             'docs/reliability.md')
     args = parser.parse_args()
+    if args.table is not None:
+        write_table(json.loads(args.table.read_text(encoding='utf-8')),
+                    ROOT / 'docs' / 'reliability.md')
+        return 0
     exit_on_sigterm()
     rng = np.random.default_rng(args.seed)
-    sessions = {name: Session(name, args.out / name, args) for name in ('calm', 'chaos')}
+    args.out.mkdir(parents=True, exist_ok=True)
+    params_file = soak_params(args.out)
+    sessions = {name: Session(name, args.out / name, args, params_file)
+                for name in ('calm', 'chaos')}
     log = []
+    loads = []
+    date = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
     start = time.monotonic()
+    for session in sessions.values():
+        session.watch.start_s = time.time()
     next_fault = start + 15.0 + rng.exponential(args.fault_every_s)
+    next_load = start
     try:
         for session in sessions.values():
             session.start()
@@ -347,6 +516,9 @@ def main() -> int:
             if all(len(s.watch.ended_learning_trials) >= args.trials
                    for s in sessions.values()):
                 break
+            if time.monotonic() >= next_load:
+                loads.append(os.getloadavg()[0])
+                next_load += 10.0
             if time.monotonic() >= next_fault:
                 fault = FAULTS[int(rng.integers(len(FAULTS)))]
                 what = inject(sessions['chaos'], fault, rng)
@@ -359,18 +531,32 @@ def main() -> int:
                  for name, s in sessions.items()}
         for session in sessions.values():
             session.close()
-    results = {'seed': args.seed, 'trials': args.trials, 'faults': log,
-               'wall_s': round(time.monotonic() - start, 1)}
+    results = {'command': 'scripts/soak.py ' + ' '.join(sys.argv[1:]), 'date': date,
+               'commit': _commit(), 'seed': args.seed, 'trials': args.trials,
+               'fault_every_s': args.fault_every_s, 'eval_trials': args.eval_trials,
+               'wall_s': round(time.monotonic() - start, 1),
+               'load_average': {'mean': float(np.mean(loads)), 'max': float(np.max(loads))},
+               'faults': log}
     for name, session in sessions.items():
         journaled = journal_keys(session.checkpoint)
         acted = session.watch.learning_transitions
-        success = greedy_success(session.checkpoint, args.eval_trials, args.seed + 100)
+        agent, held = final_agent(session.checkpoint, args.algorithm, args.seed)
+        success = greedy_success(agent, args.eval_trials, args.seed + 100)
+        watch = session.watch
         results[name] = {
-            'learning_trials': len(session.watch.ended_learning_trials),
+            'learning_trials': len(watch.ended_learning_trials),
             'transitions_acted_on': len(acted), 'samples_journaled': len(journaled),
-            'samples_lost': len(acted - journaled),
-            'longest_uncommanded_motion_s': round(session.watch.longest_uncommanded_s, 3),
+            'samples_lost': len(acted - journaled), **held,
+            'longest_uncommanded_motion_s': round(watch.longest_uncommanded_s, 3),
+            'longest_uncommanded_motion_at_s': watch.longest_uncommanded_at_s,
+            'longest_motion_after_stop_s': round(watch.longest_after_stop_s, 3),
+            'longest_motion_after_stop_at_s': watch.longest_after_stop_at_s,
+            'longest_cmd_vel_gap_s': round(watch.longest_cmd_gap_s, 3),
+            'longest_ground_truth_gap_s': round(watch.longest_truth_gap_s, 3),
             'restarts': session.restarts, 'restarts_survived': session.survived,
+            'exits': session.exits,
+            'sigterm_exits_not_0': sum(1 for e in session.exits
+                                       if e['signal'] == 'SIGTERM' and e['exit'] != 0),
             'nodes_running_at_the_end': alive[name],
             'greedy_success': success,
             'greedy_success_ci95': wilson(success, args.eval_trials)}
@@ -381,14 +567,8 @@ def main() -> int:
         'uncommanded_under_0_6_s': chaos['longest_uncommanded_motion_s'] < 0.6,
         'every_restart_survived': chaos['restarts'] == chaos['restarts_survived'],
         'success_within_calm_ci95': low <= chaos['greedy_success'] <= high}
-    args.out.mkdir(parents=True, exist_ok=True)
     (args.out / 'soak.json').write_text(json.dumps(results, indent=2))
-    print('\n| | undisturbed | chaos |\n|---|---|---|')
-    for key in ('learning_trials', 'transitions_acted_on', 'samples_journaled', 'samples_lost',
-                'longest_uncommanded_motion_s', 'restarts', 'restarts_survived',
-                'greedy_success'):
-        print(f'| {key} | {calm[key]} | {chaos[key]} |')
-    print(f"\nfaults injected: {len(log)}; verdict: {results['verdict']}")
+    print(f'\n{table(results)}')
     return 0 if all(results['verdict'].values()) else 1
 
 
