@@ -32,6 +32,7 @@ import math
 import os
 import pathlib
 import select
+import shutil
 import signal
 import subprocess
 import sys
@@ -235,7 +236,9 @@ class Session:
     def __init__(self, name: str, out: pathlib.Path, args: argparse.Namespace,
                  params_file: pathlib.Path) -> None:
         self.name, self.out = name, out
-        out.mkdir(parents=True, exist_ok=True)
+        # Each soak learns from scratch: a checkpoint left by an earlier one would be resumed.
+        shutil.rmtree(out, ignore_errors=True)
+        out.mkdir(parents=True)
         self.domain = next_domain_id()
         self.env = graph_env(self.domain)
         self.robot_link = out / 'virtual_roomba'
