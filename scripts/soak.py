@@ -324,14 +324,16 @@ def inject(session: Session, fault: str, rng: np.random.Generator) -> str:
         session.relay.garbage(n)
         return f'{n} garbage bytes to the driver'
     if fault == 'bad_images':
-        for width, height, encoding, size in ((640, 480, 'bgr8', 1000), (640, 480, 'bgra8',
-                                                                       640 * 480 * 4),
-                                              (4000, 3000, 'bgr8', 4000 * 3000 * 3)):
+        # 2000x1500 bgr8 (9 MB) still fits the graph's shared-memory segment, so it reaches
+        # perception_node, which must refuse it against its 640x480 camera_info.
+        for width, height, encoding, size in ((640, 480, 'bgr8', 1000),
+                                              (640, 480, 'bgra8', 640 * 480 * 4),
+                                              (2000, 1500, 'bgr8', 2000 * 1500 * 3)):
             msg = Image(width=width, height=height, encoding=encoding, step=width * 3,
                         data=rng.integers(0, 256, size, dtype=np.uint8).tobytes())
             msg.header.frame_id = 'camera_optical_frame'
             session.image_pub.publish(msg)
-        return 'a short, a bgra8 and a 4000x3000 image'
+        return 'a short, a bgra8 and a 2000x1500 image'
     if fault == 'future_observations':
         # 8 s ahead of the graph's clock (sim time, from sim/ground_truth's stamps).
         stamp = session.watch.truth_stamp_ns + 8_000_000_000
@@ -497,6 +499,9 @@ def main() -> int:
                     ROOT / 'docs' / 'reliability.md')
         return 0
     exit_on_sigterm()
+    # The probes publish images as the graph's nodes do: whole, in shared memory.
+    os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(
+        find_package_share('dock_bringup') / 'config' / 'fastdds.xml')
     rng = np.random.default_rng(args.seed)
     args.out.mkdir(parents=True, exist_ok=True)
     params_file = soak_params(args.out)
