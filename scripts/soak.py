@@ -179,7 +179,8 @@ class Watch:
     last_truth: tuple[float, float, float] | None = None
     truth_stamp_ns: int = 0
     judge_from_s: float = -math.inf
-    sim_restarted: bool = False
+    sim_restarted_s: float | None = None
+    """When the simulator was restarted: a pose received later is the new one's first."""
     longest_uncommanded_s: float = 0.0
     longest_uncommanded_at_s: float | None = None
     longest_after_stop_s: float = 0.0
@@ -200,8 +201,9 @@ class Watch:
     def on_truth(self, msg: DockObservation, info: dict) -> None:
         now = _received_s(info)
         self.truth_stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if self.sim_restarted:
-            self.sim_restarted, self.last_truth = False, None
+        if self.sim_restarted_s is not None and now > self.sim_restarted_s:
+            # Poses of the killed simulator still queued came before; this is a new start.
+            self.sim_restarted_s, self.last_truth = None, None
             self.judge_from_s = max(self.judge_from_s, now + SIM_START_S)
         if self.last_truth is not None:
             self.longest_truth_gap_s = max(self.longest_truth_gap_s, now - self.last_truth[0])
@@ -285,7 +287,7 @@ class Session:
         self.exits.append({'node': name, 'signal': signal.Signals(sig).name, 'exit': code})
         if name == 'sim':
             self.robot_link.unlink(missing_ok=True)
-            self.watch.sim_restarted = True
+            self.watch.sim_restarted_s = time.time()
         self.restarts += 1
         self._restarted.add(name)
         log = self.out / f'{name}-{self.restarts}.log'
