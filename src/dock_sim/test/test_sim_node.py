@@ -95,7 +95,9 @@ def test_an_integer_real_time_factor_is_accepted(rig: Rig) -> None:
     ('real_time_factor', math.nan, 'finite'), ('real_time_factor', -1.0, '> 0'),
     ('cmd_timeout_s', 0.0, '> 0'), ('cmd_timeout_s', -1.0, '> 0'),
     ('camera_rate_hz', 0.0, '> 0'), ('physics_period_s', 0.0, '>= 0.001'),
+    ('real_time_factor', 1e6, '<= 100'), ('physics_period_s', 1e-9, '>= 0.001'),
     ('seed', -1, '>= 0'), ('square_size_m', 0.0, '> 0'), ('noise_std', -1.0, '>= 0'),
+    ('blur_sigma', -1.0, '>= 0 <= 20'),
     ('reset', 'carry', "'teleport', 'drive'"), ('camera', 'pinhole', "'fisheye', 'webcam'"),
     ('robot', 'bogus', "'kinematic', 'serial'"),
     ('serial_link', '/nonexistent/dir/rfcomm0', 'existing folder'),
@@ -136,15 +138,118 @@ def test_teleport_moves_the_robot_and_drive_never_does(rig: Rig) -> None:
     np.testing.assert_array_equal(drive.robot.pose, drive_before)
 
 
-def test_unknown_outcomes_are_skipped(rig: Rig) -> None:
-    """An outcome TrialEvent does not define neither resets the robot nor stops the node."""
+def _logged(node: Node, level: str, monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    """The texts a node logs at one level from now on."""
+    emitted: list[str] = []
+    monkeypatch.setattr(node.get_logger(), level, lambda text, **kw: emitted.append(text))
+    return emitted
+
+
+@pytest.mark.parametrize('outcome', [99, 255])
+def test_unknown_outcomes_are_skipped(rig: Rig, outcome: int,
+                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    """An outcome TrialEvent does not define: warned, naming it; no reset, the node goes on."""
     sim = rig.sim()
+    warnings = _logged(sim, 'warning', monkeypatch)
     before = sim.robot.pose.copy()
-    _end_trial(rig, 7, 99)
+    _end_trial(rig, 7, outcome)
     rig.spin_sim_s(sim, 1.0)
     np.testing.assert_array_equal(sim.robot.pose, before)
+    assert warnings == [f'ignoring dock/trial event of trial 7: unknown outcome {outcome} '
+                        '(known: [0, 1, 2, 3, 4, 5, 6])']
     _end_trial(rig, 8, TrialEvent.OUTCOME_TIMED_OUT)
     assert rig.spin_until(lambda: not np.array_equal(sim.robot.pose, before))
+
+
+@pytest.mark.parametrize('trial', [0, 2**32 - 1])
+def test_trial_numbers_at_the_limits_of_uint32_end_a_trial(
+        rig: Rig, trial: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Trial 0 and trial 2^32-1 are trial numbers like any: the end resets the robot, logged."""
+    sim = rig.sim()
+    infos = _logged(sim, 'info', monkeypatch)
+    before = sim.robot.pose.copy()
+    _end_trial(rig, trial, TrialEvent.OUTCOME_DOCKED)
+    assert rig.spin_until(lambda: not np.array_equal(sim.robot.pose, before))
+    assert any(text.startswith(f'trial {trial} ended (docked); new start') for text in infos)
+
+
+def test_a_burst_of_trial_events_resets_and_the_sim_goes_on(
+        rig: Rig, monkeypatch: pytest.MonkeyPatch) -> None:
+    """200 trial ends at once: each one delivered resets the robot; the clock goes on.
+
+    dock/trial keeps the newest 10 events (TRIAL_QOS), so a burst larger than that reaches
+    the sim in part: at least the last one, never more than were sent. Afterwards a command
+    still drives the robot.
+    """
+    sim = rig.sim()
+    infos = _logged(sim, 'info', monkeypatch)
+    pub = rig.probe.create_publisher(TrialEvent, 'dock/trial', TRIAL_QOS)
+    assert rig.spin_until(lambda: pub.get_subscription_count() > 0)
+    for trial in range(1, 201):
+        pub.publish(TrialEvent(trial=trial, outcome=TrialEvent.OUTCOME_DOCKED))
+    assert rig.spin_until(lambda: any(t.startswith('trial 200 ended') for t in infos))
+    resets = [t for t in infos if ' ended (docked); new start' in t]
+    assert 1 <= len(resets) <= 200
+    rig.spin_sim_s(sim, 0.5)
+    start = sim.robot.pose.copy()
+    cmd = rig.probe.create_publisher(Twist, 'cmd_vel', 10)
+    rig.spin_sim_s(sim, 1.0, lambda: cmd.publish(Twist(linear=Vector3(x=0.1))))
+    assert math.dist(sim.robot.pose[:2], start[:2]) > 0.05
+
+
+FLOOD = """
+import math, sys, time
+import rclpy
+from geometry_msgs.msg import Twist, Vector3
+rclpy.init(domain_id=int(sys.argv[1]))
+node = rclpy.create_node('flood')
+pub = node.create_publisher(Twist, 'cmd_vel', 10)
+deadline = time.monotonic() + 20.0
+while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+    time.sleep(0.01)
+kinds = [Twist(linear=Vector3(x=math.nan)), Twist(linear=Vector3(x=math.inf)),
+         Twist(linear=Vector3(x=5.0)), Twist(angular=Vector3(z=-math.inf)),
+         Twist(angular=Vector3(z=50.0)), Twist(linear=Vector3(x=0.2))]
+sent, end = 0, time.monotonic() + float(sys.argv[2])
+while time.monotonic() < end:
+    pub.publish(kinds[sent % len(kinds)])
+    sent += 1
+print(sent)
+"""
+"""A process that floods cmd_vel as fast as it can: every kind of bad command, and valid ones."""
+
+
+def test_a_cmd_vel_flood_is_gated_and_the_sim_keeps_time(
+        rig: Rig, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Another process floods cmd_vel for 3 s: valid, NaN, inf, too fast, turning too fast.
+
+    Each bad kind is refused and logged once; the valid ones drive; the clock goes on; when
+    the flood stops the robot stops within cmd_timeout_s.
+    """
+    sim = rig.sim(real_time_factor=2.0)
+    warnings = _logged(sim, 'warning', monkeypatch)
+    start = sim.robot.pose.copy()
+    flood = subprocess.Popen([sys.executable, '-c', FLOOD, str(rig.context.get_domain_id()),
+                              '3.0'], stdout=subprocess.PIPE, text=True)
+    try:
+        assert rig.spin_until(lambda: len(warnings) == 3, timeout_s=30.0), warnings
+        sim_start = sim._now_s()
+        assert rig.spin_until(lambda: flood.poll() is not None, timeout_s=30.0)
+        sent = int(flood.stdout.read())
+    finally:
+        flood.kill()
+        flood.wait()
+    assert sent > 3000, sent
+    assert sim._now_s() - sim_start > 1.0, 'the clock went on through the flood'
+    assert math.dist(sim.robot.pose[:2], start[:2]) > 0.1, 'the valid commands drove'
+    for kind in ('is not finite', 'speed 5.000 m/s exceeds 0.5 m/s',
+                 'turn rate 50.000 rad/s exceeds 4.25 rad/s'):
+        assert sum(kind in w for w in warnings) == 1, (kind, warnings)
+    assert all(w.endswith('treated as no command (logged once per kind)') for w in warnings)
+    rig.spin_sim_s(sim, sim.params.cmd_timeout_s + 0.2)
+    stopped = sim.robot.pose.copy()
+    rig.spin_sim_s(sim, 0.5)
+    np.testing.assert_array_equal(sim.robot.pose, stopped)
 
 
 def test_odometry_follows_the_wheels_backwards_too_and_ignores_teleports(rig: Rig) -> None:
