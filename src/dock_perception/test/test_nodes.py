@@ -27,6 +27,7 @@ from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data, ReliabilityPoli
 from sensor_msgs.msg import CameraInfo, Image
 
 from dock_perception.camera_info_yaml import path_of_url, write_camera_info_yaml
+from dock_perception.camera_model import fisheye_camera
 from dock_perception.camera_node import CameraNode
 from dock_perception.errors import CalibrationError, CameraModelError
 from dock_perception.estimators import PaperCalibration, write_paper_calibration
@@ -125,10 +126,10 @@ def test_no_square_is_not_visible(rig: Rig) -> None:
     assert math.isnan(observations[1].alpha) and observations[1].header.stamp.sec == 2
 
 
-def _bad(kind: str) -> Image:
+def _bad(kind: str, encoding: str = '16UC1') -> Image:
     msg = _frame_msg(synth.pose_for(0, 1.0, 0), 3)
     if kind == 'encoding':
-        msg.encoding = '16UC1'
+        msg.encoding = encoding
     elif kind == 'step':
         msg.step = 100
     elif kind == 'size':
@@ -136,30 +137,87 @@ def _bad(kind: str) -> Image:
     elif kind == 'empty':
         msg.height = msg.width = msg.step = 0
         msg.data = b''
+    elif kind == 'no_rows':
+        msg.height, msg.data = 0, b''
     elif kind == 'camera_mismatch':
         small = cv2.resize(synth.render(synth.pose_for(0, 1.0, 0)), (320, 240))
         msg = bgr_to_image(small, msg.header.stamp, 'cam')
+    elif kind == 'huge':
+        msg = bgr_to_image(np.zeros((3000, 4000, 3), np.uint8), msg.header.stamp, 'cam')
     return msg
 
 
-@pytest.mark.parametrize('kind, warning', [
-    ('encoding', "unsupported encoding '16UC1'"), ('step', 'step 100 is shorter'),
-    ('size', 'data holds'), ('empty', 'empty image'),
-    ('camera_mismatch', '320x240 but camera_info says 640x480'),
+ACCEPTED = 'accepted: bgr8, rgb8, mono8'
+
+
+@pytest.mark.parametrize('kind, encoding, warning', [
+    ('encoding', '16UC1', f"unsupported encoding '16UC1'; {ACCEPTED}"),
+    ('encoding', 'BGR8', f"unsupported encoding 'BGR8'; {ACCEPTED}"),
+    ('encoding', 'bgra8', f"unsupported encoding 'bgra8'; {ACCEPTED}"),
+    ('encoding', 'yuv422', f"unsupported encoding 'yuv422'; {ACCEPTED}"),
+    ('encoding', 'jpeg', f"unsupported encoding 'jpeg'; {ACCEPTED}"),
+    ('encoding', '', f"unsupported encoding ''; {ACCEPTED}"),
+    ('step', None, 'step 100 is shorter'),
+    ('size', None, 'data holds'), ('empty', None, 'empty image: 0x0'),
+    ('no_rows', None, 'empty image: 640x0'),
+    ('camera_mismatch', None, '320x240 but camera_info says 640x480'),
+    ('huge', None, '4000x3000 but camera_info says 640x480'),
 ])
-def test_bad_images_are_warned_and_dropped(rig: Rig, kind: str, warning: str,
-                                           monkeypatch: pytest.MonkeyPatch) -> None:
-    """Each bad image: a warning saying why, no observation; the next good frame works."""
+def test_bad_images_are_warned_and_dropped(rig: Rig, kind: str, encoding: str | None,
+                                           warning: str, monkeypatch: pytest.MonkeyPatch
+                                           ) -> None:
+    """Each bad image: a warning saying why, no observation; the next good frame works.
+
+    An encoding that is only a case away from one accepted (BGR8), one with alpha (bgra8),
+    none at all ('') or a compressed one (jpeg) is refused like 16UC1 or yuv422.
+    """
     node = _perception(rig)
     warnings = []
     monkeypatch.setattr(node, '_warn', lambda kind, text: warnings.append(text))
     observations = rig.listen('dock/observation', DockObservation)
     rig.spin_until(lambda: node._observation_pub.get_subscription_count() > 0)
-    _feed(rig, node, _bad(kind))
+    _feed(rig, node, _bad(kind) if encoding is None else _bad(kind, encoding))
     rig.spin_until(lambda: bool(observations), timeout_s=0.3)
-    assert observations == [] and len(warnings) == 1 and warning in warnings[0]
+    assert observations == [] and len(warnings) == 1 and warning in warnings[0], warnings
     _feed(rig, node, _frame_msg(synth.pose_for(0, 1.0, 0), 4))
     assert rig.spin_until(lambda: bool(observations)) and observations[0].visible
+
+
+@pytest.mark.parametrize('bgr', [synth.ORANGE_BGR, (0, 0, 0), (255, 255, 255)],
+                         ids=['orange', 'black', 'white'])
+def test_a_frame_of_one_colour_is_not_a_square(rig: Rig, bgr: tuple) -> None:
+    """All orange, all black, all white: an observation with visible false, no crash."""
+    node = _perception(rig)
+    observations = rig.listen('dock/observation', DockObservation)
+    rig.spin_until(lambda: node._observation_pub.get_subscription_count() > 0)
+    frame = np.zeros((synth.HEIGHT, synth.WIDTH, 3), np.uint8)
+    frame[:] = bgr
+    _feed(rig, node, bgr_to_image(frame, Time(sec=5), 'cam'))
+    assert rig.spin_until(lambda: bool(observations))
+    assert not observations[0].visible and math.isnan(observations[0].distance)
+    _feed(rig, node, _frame_msg(synth.pose_for(0, 1.0, 0), 6))
+    assert rig.spin_until(lambda: len(observations) == 2) and observations[1].visible
+
+
+def test_a_large_frame_with_its_own_camera_info_is_processed(rig: Rig) -> None:
+    """A 4000x3000 frame and a camera_info of that size: the square found where it is.
+
+    The frame is the 640x480 one scaled 6.25 times, the camera the same lens at that scale.
+    """
+    node = _perception(rig)
+    observations = rig.listen('dock/observation', DockObservation)
+    rig.spin_until(lambda: node._observation_pub.get_subscription_count() > 0)
+    pose = synth.pose_for(20, 1.2, 5)
+    large = cv2.resize(synth.render(pose, np.random.default_rng(0)), (4000, 3000),
+                       interpolation=cv2.INTER_LINEAR)
+    camera = fisheye_camera(4000, 3000, synth.FOCAL_PX * 6.25)
+    node._on_camera_info(model_to_camera_info(camera, Time(sec=8), 'cam'))
+    node._on_image_raw(bgr_to_image(large, Time(sec=8), 'cam'))
+    assert rig.spin_until(lambda: bool(observations), timeout_s=20.0)
+    alpha, distance = synth.truth(pose)
+    assert observations[0].visible and observations[0].header.stamp.sec == 8
+    assert observations[0].alpha == pytest.approx(alpha, abs=math.radians(1.0))
+    assert observations[0].distance == pytest.approx(distance, rel=0.03)
 
 
 def test_mono8_is_accepted_but_never_visible(rig: Rig, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -234,6 +292,41 @@ def test_nan_distortion_is_reported_as_d(rig: Rig, monkeypatch: pytest.MonkeyPat
     node._on_camera_info(info)
     assert len(emitted) == 1 and 'D must be finite' in emitted[0] and 'K must' not in emitted[0]
     assert node._camera is None
+
+
+def _camera_info(**fields: Any) -> CameraInfo:
+    info = model_to_camera_info(synth.CAMERA, Time(sec=1), 'cam')
+    for name, value in fields.items():
+        setattr(info, name, value)
+    return info
+
+
+K = [float(v) for v in synth.CAMERA.k.ravel()]
+
+
+@pytest.mark.parametrize('fields, warning', [
+    ({'k': [math.nan] + K[1:]}, 'K must be a finite 3x3 matrix'),
+    ({'k': [0.0] * 9}, 'camera_info is uncalibrated: K is all zeros'),
+    ({'k': [-204.0] + K[1:]}, 'focal lengths must be positive, got -204.0, 204.0'),
+    ({'width': 0, 'height': 0}, 'image size must be positive, got 0x0'),
+    ({'distortion_model': 'kannala_brandt'}, "unsupported distortion model 'kannala_brandt'; "
+     'supported: equidistant, plumb_bob, rational_polynomial'),
+], ids=['nan_k', 'zero_k', 'negative_fx', 'size_0', 'unknown_model'])
+def test_a_bad_camera_info_keeps_the_previous_model(rig: Rig, fields: dict, warning: str,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """A camera_info that is no camera: warned, the model before it kept, observations go on."""
+    node = _perception(rig)
+    observations = rig.listen('dock/observation', DockObservation)
+    rig.spin_until(lambda: node._observation_pub.get_subscription_count() > 0)
+    node._on_camera_info(_camera_info())
+    before = node._camera
+    emitted = _logged_warnings(node, monkeypatch)
+    node._on_camera_info(_camera_info(**fields))
+    assert len(emitted) == 1 and emitted[0].startswith(f'ignoring camera_info: {warning}'), \
+        emitted
+    assert node._camera is before
+    node._on_image_raw(_frame_msg(synth.pose_for(0, 1.0, 0), 2))
+    assert rig.spin_until(lambda: bool(observations)) and observations[0].visible
 
 
 def test_paper_estimator(rig: Rig, tmp_path: pathlib.Path) -> None:
