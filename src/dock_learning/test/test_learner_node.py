@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import os
 import signal
@@ -261,6 +262,56 @@ def test_a_clock_that_goes_back_interrupts_the_trial_and_trials_go_on(context: C
                                           and t.trial == 2 for t in trials), every=tick), \
             'the next trial starts on the new clock'
         assert sim_ns[0] < 10 * 10**9
+    finally:
+        rig.close()
+
+
+def test_a_burst_of_1000_observations_loses_no_sample(context: Context, tmp_path) -> None:
+    """1000 observations at once, then a normal stream to the goal: no crash, nothing lost.
+
+    The burst's newest observation is taken; the trial then docks, and every learning
+    transition acted on (dock/transition) is a line of the journal, in order, and in the agent.
+    """
+    node = learner(context, checkpoint_dir=str(tmp_path), algorithm='q_learning',
+                   eval_every=0, control_period_s=0.2, cmd_rate_hz=20.0,
+                   max_decision_age_s=0.5)
+    rig = Rig(context, node)
+    try:
+        trials, transitions = [], []
+        rig.probe.create_subscription(TrialEventMsg, 'dock/trial', trials.append, TRIAL_QOS)
+        rig.probe.create_subscription(TransitionMsg, 'dock/transition', transitions.append,
+                                      1000)
+        observations = rig.probe.create_publisher(DockObservation, 'dock/observation', 1000)
+        assert rig.spin_until(lambda: observations.get_subscription_count() > 0)
+
+        def observation(distance: float) -> DockObservation:
+            msg = DockObservation(visible=True, alpha=0.0, distance=distance)
+            msg.header.stamp = node.get_clock().now().to_msg()
+            return msg
+
+        for _ in range(1000):
+            last = observation(2.0)
+            observations.publish(last)
+        newest = (last.header.stamp.sec * 10**9 + last.header.stamp.nanosec) * 1e-9
+        assert rig.spin_until(lambda: node.trials.observation_t == newest)
+        distance, sent = [2.0], [0.0]
+
+        def approach() -> None:
+            if time.monotonic() - sent[0] < 0.05:
+                return
+            sent[0] = time.monotonic()
+            distance[0] = max(0.17, distance[0] - 0.03)
+            observations.publish(observation(distance[0]))
+
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_DOCKED
+                                          for t in trials), timeout_s=30.0, every=approach)
+        rig.spin_until(lambda: False, 0.3)
+        journal = [json.loads(line) for line in
+                   (tmp_path / 'samples.jsonl').read_text().splitlines()]
+        assert len(journal) == len(transitions) == node.trials.agent.steps > 0
+        assert [(s['trial'], s['action'], s['next_obs'][1]) for s in journal] == [
+            (t.trial, t.action, pytest.approx(t.next_distance)) for t in transitions]
+        assert transitions[-1].terminated and transitions[-1].reward == 100.0
     finally:
         rig.close()
 

@@ -520,3 +520,44 @@ def test_a_bearing_beyond_a_turn_is_the_same_bearing() -> None:
     trials.decide(0.0)
     assert trials.observe(0.5, True, 2 * math.pi + 0.02, 1.9) == [] and trials.in_trial
     assert trials.observe(1.0, True, 4.0, 1.9)[-1].outcome == Outcome.LEFT_STATE_SPACE
+
+
+@pytest.mark.parametrize('lag_s, late_s', [(5.0, 0.0), (0.0, 0.3)],
+                         ids=['stamps_5_s_in_the_past', 'out_of_order_by_0_3_s'])
+def test_stamps_in_the_past_or_out_of_order_are_tolerated(tmp_path, lag_s: float,
+                                                          late_s: float) -> None:
+    """Stamps lag_s behind the receiver's clock, or an image late_s older arriving after one.
+
+    As learner_node calls it: freshness by arrival, so an old stamp still drives; an older
+    image arriving late is taken as the newest (its values are late_s old, the robot moves
+    on). The trial docks with every step journaled, and the next trial starts once the
+    stamps have passed the end by restart_delay_s.
+    """
+    online = OnlineTrials.resume(Checkpoint(tmp_path), agent(), CONFIG)
+    clock, events = 100.0, []
+
+    def seen(at: float, stamp: float, distance: float) -> None:
+        events.extend(online.observe(stamp, True, 0.0, distance, arrived=at, now=at))
+
+    for distance in (2.0, 1.7, 1.4, 1.1):
+        seen(clock, clock - lag_s, distance)
+        events.extend(online.decide(clock - lag_s, clock=clock))
+        seen(clock + 0.5, clock + 0.5 - lag_s, distance - 0.1)
+        if late_s:
+            seen(clock + 0.6, clock + 0.5 - late_s, distance - 0.05)
+            assert online.observation_t == pytest.approx(clock + 0.5 - late_s), 'taken'
+        command, more = online.command(clock + 0.7, clock=clock + 0.7)
+        assert command[0] == CONFIG.forward_speed_m_s and more == [], 'driving'
+        clock += 1.0
+    seen(clock, clock - lag_s, 0.17)
+    ended = trial_events(events)
+    assert [(e.trial, e.outcome) for e in ended] == [(1, Outcome.STARTED), (1, Outcome.DOCKED)]
+    assert ended[-1].steps == 4 and ended[-1].total_reward == pytest.approx(3 * -1.0 + 100.0)
+    online.update()
+    assert len(journal_lines(tmp_path)) == online.agent.steps == 4
+    for dt in (0.2, 0.4):
+        seen(clock + dt, clock + dt - lag_s, 1.5)
+        assert online.decide(clock + dt - lag_s, clock=clock + dt) == [], 'restart delay'
+    seen(clock + 0.6, clock + 0.6 - lag_s, 1.5)
+    started = online.decide(clock + 0.6 - lag_s, clock=clock + 0.6)
+    assert [(e.trial, e.outcome) for e in started] == [(2, Outcome.STARTED)]
