@@ -275,6 +275,7 @@ class LearnerNode(Node):
                 queued_s <= self.params.max_decision_age_s):
             self._decision_due = False
             self._decision_stamp = msg.header.stamp
+            self._update()
             events += self.trials.decide(t, clock=self._clock_s())
             self._publish(events)
             self._on_command()
@@ -282,7 +283,7 @@ class LearnerNode(Node):
             self._publish(events)
             if events:
                 self._on_command()
-        self.trials.update()
+        self._update()
 
     def _on_odom(self, msg: Odometry) -> None:
         q = msg.pose.pose.orientation
@@ -313,6 +314,7 @@ class LearnerNode(Node):
     def _on_command(self) -> None:
         if self._ended:
             return
+        self._update()
         clock = self._clock_s()
         odom = self._odom[1] if self._odom is not None and (
             clock - self._odom[0] <= self.config.obs_timeout_s) else None
@@ -321,7 +323,6 @@ class LearnerNode(Node):
                                                          hazard=hazard)
         self._publish(events)
         self._send(speed, turn_rate)
-        self.trials.update()
 
     @_whole
     def _on_pause(self, request: Trigger.Request, response: Trigger.Response) -> Any:
@@ -363,6 +364,16 @@ class LearnerNode(Node):
                             f'({self.trials.agent.steps} samples), everything saved')
         self.get_logger().info(response.message)
         return response
+
+    def _update(self) -> None:
+        """Make a waiting policy update with the robot stopped first.
+
+        The update holds this executor for up to seconds; the command sent before it (a drive
+        reset's, say) would stand that long otherwise.
+        """
+        if self.trials.update_due:
+            self._stop()
+            self.trials.update()
 
     def _stop(self) -> None:
         """Send a zero command and wait (up to 1 s) until every subscriber has it."""

@@ -657,6 +657,11 @@ class OnlineTrials:
             self._phase = _Phase.RESETTING
         return events
 
+    @property
+    def update_due(self) -> bool:
+        """update() has a policy update or a checkpoint to write (it may take seconds)."""
+        return self._update_pending or self._checkpoint_pending
+
     def update(self) -> None:
         """Make the policy update of the trial that ended, and write the checkpoint."""
         if self._update_pending:

@@ -221,6 +221,52 @@ def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
         rig.close()
 
 
+def test_the_policy_update_waits_with_the_robot_stopped(context: Context, monkeypatch) -> None:
+    """reset:=drive, a trial docked on an observation: the update runs after a zero command.
+
+    The update holds the node's executor; before, the reset's first (reversing) command went
+    out and stood while it ran.
+    """
+    fake = types.ModuleType('dock_learning.reset')
+    fake.DriveReset, fake.ResetConfig = BackOffThenGiveUp, lambda: None
+    monkeypatch.setitem(sys.modules, 'dock_learning.reset', fake)
+    node = learner(context, reset='drive', algorithm='q_learning', eval_every=0,
+                   control_period_s=0.2, cmd_rate_hz=20.0, max_decision_age_s=0.5)
+    rig = Rig(context, node)
+    sent: list[tuple[float, float]] = []
+    at_update: list[tuple[float, float] | None] = []
+    send, end_trial = node._send, node.trials.agent.end_trial
+    monkeypatch.setattr(node, '_send', lambda v, w: (sent.append((v, w)), send(v, w))[1])
+    monkeypatch.setattr(node.trials.agent, 'end_trial',
+                        lambda: (at_update.append(sent[-1] if sent else None), end_trial())[1])
+    try:
+        trials = []
+        rig.probe.create_subscription(TrialEventMsg, 'dock/trial', trials.append, TRIAL_QOS)
+        observations = rig.probe.create_publisher(DockObservation, 'dock/observation', 10)
+        distance = [1.0]
+        last = [0.0]
+
+        def publish() -> None:
+            if time.monotonic() - last[0] < 0.05:
+                return
+            last[0] = time.monotonic()
+            msg = DockObservation(visible=True, alpha=0.0, distance=distance[0])
+            msg.header.stamp = node.get_clock().now().to_msg()
+            observations.publish(msg)
+
+        assert rig.spin_until(lambda: observations.get_subscription_count() > 0)
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_STARTED
+                                          for t in trials), every=publish)
+        assert rig.spin_until(lambda: node.trials.agent.steps >= 2, every=publish)
+        distance[0] = 0.1
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_DOCKED
+                                          for t in trials), every=publish)
+        assert rig.spin_until(lambda: (-0.1, 0.0) in sent, every=publish), 'the reset drove'
+        assert at_update == [(0.0, 0.0)], at_update
+    finally:
+        rig.close()
+
+
 def test_a_clock_that_goes_back_interrupts_the_trial_and_trials_go_on(context: Context) -> None:
     """On sim time, /clock going from 200 s back to 0 s (a restarted sim_node) mid-trial.
 
