@@ -322,6 +322,10 @@ class LearnerNode(Node):
         (speed, turn_rate), events = self.trials.command(self._now_s(), clock=clock, odom=odom,
                                                          hazard=hazard)
         self._publish(events)
+        if self.trials.update_due:
+            # This tick ended a trial: its update first; the next tick's command is fresh.
+            self._update()
+            return
         self._send(speed, turn_rate)
 
     @_whole
