@@ -130,6 +130,15 @@ class BackOffThenGiveUp:
         return Status((0.0, 0.0), False, 'no start found')
 
 
+def drive_reset_learner(context: Context, monkeypatch) -> LearnerNode:
+    """A learner with reset:=drive, its reset the BackOffThenGiveUp stand-in."""
+    fake = types.ModuleType('dock_learning.reset')
+    fake.DriveReset, fake.ResetConfig = BackOffThenGiveUp, lambda: None
+    monkeypatch.setitem(sys.modules, 'dock_learning.reset', fake)
+    return learner(context, reset='drive', algorithm='q_learning', eval_every=0,
+                   control_period_s=0.2, cmd_rate_hz=20.0, max_decision_age_s=0.5)
+
+
 class Rig:
     """The node under test and a probe on one executor in the test's context."""
 
@@ -161,11 +170,7 @@ def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
     The bumper, pressed from the start, ends the trial as missed. When the reset gives up, the
     robot stops and a RESET_FAILED event says why.
     """
-    fake = types.ModuleType('dock_learning.reset')
-    fake.DriveReset, fake.ResetConfig = BackOffThenGiveUp, lambda: None
-    monkeypatch.setitem(sys.modules, 'dock_learning.reset', fake)
-    node = learner(context, reset='drive', algorithm='q_learning', eval_every=0,
-                   control_period_s=0.2, cmd_rate_hz=20.0, max_decision_age_s=0.5)
+    node = drive_reset_learner(context, monkeypatch)
     rig = Rig(context, node)
     try:
         trials, commands, transitions = [], [], []
@@ -227,11 +232,7 @@ def test_the_policy_update_waits_with_the_robot_stopped(context: Context, monkey
     The update holds the node's executor; before, the reset's first (reversing) command went
     out and stood while it ran.
     """
-    fake = types.ModuleType('dock_learning.reset')
-    fake.DriveReset, fake.ResetConfig = BackOffThenGiveUp, lambda: None
-    monkeypatch.setitem(sys.modules, 'dock_learning.reset', fake)
-    node = learner(context, reset='drive', algorithm='q_learning', eval_every=0,
-                   control_period_s=0.2, cmd_rate_hz=20.0, max_decision_age_s=0.5)
+    node = drive_reset_learner(context, monkeypatch)
     rig = Rig(context, node)
     sent: list[tuple[float, float]] = []
     at_update: list[tuple[float, float] | None] = []
