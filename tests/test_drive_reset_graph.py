@@ -62,14 +62,23 @@ class Record:
     commands: list[tuple[float, float, Twist]] = dataclasses.field(default_factory=list)
     truth: list[DockObservation] = dataclasses.field(default_factory=list)
     transitions: list[Transition] = dataclasses.field(default_factory=list)
+    subscriptions: list = dataclasses.field(default_factory=list)
 
     def listen(self) -> None:
         """Subscribe to everything the tests read (before the graph starts)."""
         node = self.graph.node
-        node.create_subscription(TrialEvent, 'dock/trial', self.trials.append, TRIAL_QOS)
-        node.create_subscription(Twist, 'cmd_vel', self._on_command, 1000)
-        node.create_subscription(DockObservation, 'sim/ground_truth', self.truth.append, 1000)
-        node.create_subscription(Transition, 'dock/transition', self.transitions.append, 1000)
+        self.subscriptions = [
+            node.create_subscription(TrialEvent, 'dock/trial', self.trials.append, TRIAL_QOS),
+            node.create_subscription(Twist, 'cmd_vel', self._on_command, 1000),
+            node.create_subscription(DockObservation, 'sim/ground_truth', self.truth.append,
+                                     1000),
+            node.create_subscription(Transition, 'dock/transition', self.transitions.append,
+                                     1000)]
+
+    def matched(self, *topics: str) -> bool:
+        """Each of these subscriptions of the probe has matched a publisher."""
+        return all(s.get_publisher_count() > 0 for s in self.subscriptions
+                   if s.topic_name.lstrip('/') in topics)
 
     def _on_command(self, msg: Twist) -> None:
         sim = self.sim_now() if self.truth else 0.0
@@ -180,8 +189,15 @@ def session(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Record]:
     record = Record(Graph(folder), folder / 'checkpoint')
     try:
         record.listen()
-        record.graph.launch('sim.launch.xml', reset='drive', real_time_factor=REAL_TIME_FACTOR,
-                            seed=1, checkpoint_dir=str(record.checkpoint))
+        args = {'reset': 'drive', 'real_time_factor': REAL_TIME_FACTOR, 'seed': 1,
+                'checkpoint_dir': str(record.checkpoint)}
+        # The learner first, matched with the probe before the world starts: a transition
+        # published before discovery would be lost to the probe, not to the journal.
+        record.graph.launch('sim.launch.xml', only=['learner'], **args)
+        record.graph.spin_until(
+            lambda: record.matched('dock/transition', 'cmd_vel', 'dock/trial'), 30.0,
+            'the probe matched with the learner')
+        record.graph.launch('sim.launch.xml', only=['sim', 'perception'], **args)
         # A trial lasts at most 60 decisions and a reset about 30 s: 3 of each are under
         # 300 simulated seconds, 100 s of wall time at 3x on a quiet machine.
         record.graph.spin_until(lambda: {t.trial for t in record.ended()} >= {1, 2, 3}
