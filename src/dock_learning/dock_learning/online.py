@@ -545,7 +545,7 @@ class OnlineTrials:
             self.reset.begin(t, Outcome.INTERRUPTED)
             self._phase = _Phase.RESETTING
         else:
-            self._phase, self._ended_t = _Phase.WAITING, t
+            self._phase, self._ended_t = _Phase.WAITING, self._stamp_t(t)
         return True
 
     def clock_reset(self, t: float) -> list[Event]:
@@ -579,6 +579,14 @@ class OnlineTrials:
             return False
         age = clock - self._obs.arrived
         return 0.0 <= age <= self.config.obs_timeout_s
+
+    def _stamp_t(self, t: float) -> float:
+        """Time t on the observations' stamp clock: the newest observation's stamp, if any.
+
+        The restart delay compares stamps with the end; a trial ended on a command tick (or a
+        resume) has t on the receiver's clock, which a sender's stamps may lag by seconds.
+        """
+        return t if self._obs is None else self._obs.t
 
     def _stale_reason(self) -> str:
         return f'no observation for {self.config.obs_timeout_s} s'
@@ -650,7 +658,7 @@ class OnlineTrials:
                          'steps': self._steps, 'return': self._return,
                          'learning': self._learning, 'end_time_s': t})
         self._checkpoint_pending = True
-        self._phase, self._command, self._ended_t = _Phase.WAITING, (0.0, 0.0), t
+        self._phase, self._command, self._ended_t = _Phase.WAITING, (0.0, 0.0), self._stamp_t(t)
         self._state = None
         if self.reset is not None and then_reset:
             self.reset.begin(t, outcome)

@@ -522,6 +522,31 @@ def test_a_bearing_beyond_a_turn_is_the_same_bearing() -> None:
     assert trials.observe(1.0, True, 4.0, 1.9)[-1].outcome == Outcome.LEFT_STATE_SPACE
 
 
+def test_a_trial_ended_by_a_command_tick_restarts_on_time_with_stamps_behind() -> None:
+    """Stamps 5 s behind the receiver's clock, a trial ended on a command tick (a bump).
+
+    The restart delay counts on the stamps' clock from the newest observation at the end, so
+    the next trial starts restart_delay_s later, not 5 s more (the lag) later.
+    """
+    lag_s = 5.0
+    online = OnlineTrials(agent(), CONFIG)
+    clock = 100.0
+    online.observe(clock - lag_s, True, 0.0, 2.0, arrived=clock, now=clock)
+    online.decide(clock - lag_s, clock=clock)
+    assert online.in_trial
+    _, ended = online.command(clock + 0.1, clock=clock + 0.1, hazard='bumper')
+    assert [e.outcome for e in trial_events(ended)] == [Outcome.MISSED]
+    started = []
+    for tick in range(1, 21):
+        at = clock + 0.1 + 0.1 * tick
+        online.observe(at - lag_s, True, 0.0, 1.5, arrived=at, now=at)
+        started += [(round(at - clock, 1), e.outcome) for e in trial_events(
+            online.decide(at - lag_s, clock=at))]
+    # The newest observation at the end arrived at 0.0; the first one stamped more than
+    # restart_delay_s after it (0.1 s apart) starts the trial.
+    assert started == [(round(CONFIG.restart_delay_s + 0.1, 1), Outcome.STARTED)]
+
+
 @pytest.mark.parametrize('lag_s, late_s', [(5.0, 0.0), (0.0, 0.3)],
                          ids=['stamps_5_s_in_the_past', 'out_of_order_by_0_3_s'])
 def test_stamps_in_the_past_or_out_of_order_are_tolerated(tmp_path, lag_s: float,
