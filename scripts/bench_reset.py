@@ -3,8 +3,8 @@
 A session is the robot's side of the graph in a closed loop over dock_sim's world, in pure
 Python at learner_node's cadence: `OnlineTrials` (observations at 10 Hz, a decision every
 control period, the command every 0.1 s), `DriveReset` between trials (reset:=drive: the
-robot is never moved by the world, the wall is solid, a bump during a trial stops it and
-withholds observations, which interrupts the trial as a learner that stops on a hazard would)
+robot is never moved by the world, the wall is solid, a bump during a trial ends it as missed
+with the fail reward, as learner_node does on hazard/bumper)
 or a teleport to a new start (reset:=teleport). Observations are the true state, visible when
 the camera preset sees the whole square. Time is simulated robot time.
 
@@ -18,8 +18,12 @@ with --docs, the table into docs/unattended.md between its markers.
 from __future__ import annotations
 
 import argparse
+import collections
 import dataclasses
+import json
 import math
+import multiprocessing
+import os
 import pathlib
 import re
 import time
@@ -29,15 +33,15 @@ import numpy as np
 from scipy import stats
 
 from benchlib import ROOT, table, write
-from dock_learning.algorithms import ALGORITHMS, make_agent
-from dock_learning.online import OnlineTrials, TrialConfig
+from dock_learning.algorithms import ALGORITHMS, label, make_agent
+from dock_learning.online import OnlineTrials, TrialConfig, TrialEvent
 from dock_learning.reset import DriveReset, ResetConfig
 from dock_sim.camera import CAMERA_PRESETS
 from dock_sim.render import Renderer, Scene
 from dock_sim.robot import SimRobot
 from dock_sim.world import WorldConfig
 from dock_task.starts import START_PRESETS
-from dock_task.task import Outcome
+from dock_task.task import Outcome, TaskConfig
 
 TICK_S = 0.1
 MODES = {'drive': None, 'drive_front': 10.0, 'teleport': None}
@@ -46,20 +50,19 @@ distances and bearings within 10 deg of the wall's normal (where a round body ca
 goal distance), or teleport (the wall scenery)."""
 MAX_ROBOT_S = 4 * 3600.0
 DOCS = ROOT / 'docs' / 'unattended.md'
-BEGIN, END = '<!-- bench_reset: begin -->', '<!-- bench_reset: end -->'
 
 
-def algorithm_name() -> str:
-    """The known-task LSPI+ where it exists, else the paper's LSPI+."""
-    return 'lspi_plus_known_task' if 'lspi_plus_known_task' in ALGORITHMS else 'lspi_plus'
+ALGORITHMS_MEASURED = ('lspi_plus_known_task', 'lspi_plus')
+"""LSPI+ knowing the task (learner_node's default) and the paper's LSPI+, which learns the
+rewards it observes."""
 
 
 def session(mode: str, seed: int, preset: str, camera: str, learning_trials: int,
-            algorithm: str) -> dict[str, Any]:
+            algorithm: str, goal_distance_m: float) -> dict[str, Any]:
     """One learning session; returns its trial log, resets and evaluations."""
     rng = np.random.default_rng(seed)
     starts = START_PRESETS[preset]
-    world = WorldConfig(**dataclasses.asdict(starts))
+    world = WorldConfig(**dataclasses.asdict(starts), goal_distance_m=goal_distance_m)
     model, field_deg = CAMERA_PRESETS[camera]
     renderer = Renderer(model, Scene(noise_std=0.0, max_field_deg=field_deg), rng)
     robot = SimRobot(world, rng, wall=mode != 'teleport')
@@ -69,7 +72,7 @@ def session(mode: str, seed: int, preset: str, camera: str, learning_trials: int
     distance = math.hypot(first[0], first[1])
     robot.reset(np.array([distance, 0.0, math.pi + first[2] - math.atan2(-first[1],
                                                                           -first[0])]))
-    task = TrialConfig(eval_every=5, eval_trials=20)
+    task = TrialConfig(eval_every=5, eval_trials=20, goal_distance_m=goal_distance_m)
     agent = make_agent(algorithm, task.observation_low, task.observation_high, 2,
                        np.random.default_rng(seed + 1), reward_model=task.reward_model)
     trials = OnlineTrials(agent, task)
@@ -88,7 +91,8 @@ def session(mode: str, seed: int, preset: str, camera: str, learning_trials: int
     def trial_events(events: list) -> None:
         nonlocal resetting, reset_t, to_90_s
         for event in events:
-            if event.outcome == Outcome.STARTED:
+            # Transitions (what learner_node publishes on dock/transition) and starts pass.
+            if not isinstance(event, TrialEvent) or event.outcome == Outcome.STARTED:
                 continue
             log.append({'trial': event.trial, 'outcome': event.outcome.name.lower(),
                         'learning': event.learning, 'steps': event.steps, 'end_s': t})
@@ -127,21 +131,22 @@ def session(mode: str, seed: int, preset: str, camera: str, learning_trials: int
                     interventions += 1
                     robot.reset()
         else:
-            if robot.bumper:
-                if trials.in_trial:
-                    bumped_trials.add(trials.trial)
-            else:
-                trial_events(trials.observe(t, visible, alpha, distance))
+            hazard = 'bumper' if robot.bumper else None
+            if hazard and trials.in_trial:
+                bumped_trials.add(trials.trial)
+            trial_events(trials.observe(t, visible, alpha, distance))
             if not resetting and tick % round(task.control_period_s / TICK_S) == 0:
                 trial_events(trials.decide(t))
             if not resetting:
-                command, events = trials.command(t)
+                # As learner_node: a bump in a trial ends it as missed (the fail reward).
+                command, events = trials.command(t, hazard=hazard)
                 trial_events(events)
         robot.drive(*command, TICK_S)
         t += TICK_S
         tick += 1
     return {'mode': mode, 'seed': seed, 'preset': preset, 'camera': camera,
-            'algorithm': algorithm, 'robot_s': t, 'to_90_robot_s': to_90_s,
+            'algorithm': algorithm, 'goal_distance_m': goal_distance_m, 'robot_s': t,
+            'to_90_robot_s': to_90_s,
             'evaluations': evaluations, 'resets': resets, 'interventions': interventions,
             'bumps_in_trials': len(bumped_trials), 'trials': log,
             'wall_s': time.perf_counter() - wall_start}
@@ -186,13 +191,13 @@ def summarise(sessions: list[dict[str, Any]], preset: str) -> dict[str, Any]:
 
 
 def rows(summary: dict[str, Any]) -> list[list[Any]]:
-    """The table's rows, one per (camera, reset mode)."""
+    """The table's rows, one per (learner, camera, reset mode)."""
     out = []
     for key, s in summary.items():
-        camera, mode = key.split('/')
+        algorithm, camera, mode = key.split('/')
         median = s['minutes_to_90_median']
         out.append([
-            camera, mode, f"{s['reached_90']}/{s['sessions']}",
+            label(algorithm), camera, mode, f"{s['reached_90']}/{s['sessions']}",
             '-' if median is None else f'{median:.1f}',
             f"{s['reset_s_median']:.1f} / {s['reset_s_p95']:.1f}" if 'resets' in s else '0',
             (f"{s['distance_range_m'][0]:.2f}-{s['distance_range_m'][1]:.2f} m, "
@@ -206,7 +211,7 @@ def rows(summary: dict[str, Any]) -> list[list[Any]]:
     return out
 
 
-HEADER = ['camera', 'reset', 'sessions reaching 90%', 'robot min to 90% (median)',
+HEADER = ['learner', 'camera', 'reset', 'sessions reaching 90%', 'robot min to 90% (median)',
           'reset s (median / p95)', 'reached starts (distance, alpha)',
           'position angle of reached starts', 'interventions', 'bumps in trials',
           'session robot min']
@@ -231,13 +236,14 @@ def visibility(camera: str) -> dict[str, Any]:
     return {'fraction': float(seen.mean()), 'widest_alpha_deg_at_distance': widest}
 
 
-def write_docs(text: str) -> None:
-    """Put the table between the markers of docs/unattended.md."""
+def write_docs(name: str, text: str) -> None:
+    """Put the table between the markers of docs/unattended.md that carry the run's name."""
+    begin, end = f'<!-- bench_reset {name}: begin -->', f'<!-- bench_reset {name}: end -->'
     doc = DOCS.read_text()
-    pattern = re.compile(re.escape(BEGIN) + '.*?' + re.escape(END), re.S)
+    pattern = re.compile(re.escape(begin) + '.*?' + re.escape(end), re.S)
     if not pattern.search(doc):
-        raise SystemExit(f'{DOCS} has no {BEGIN} ... {END} section')
-    DOCS.write_text(pattern.sub(lambda _: f'{BEGIN}\n{text}{END}', doc))
+        raise SystemExit(f'{DOCS} has no {begin} ... {end} section')
+    DOCS.write_text(pattern.sub(lambda _: f'{begin}\n{text}{end}', doc))
 
 
 def main() -> None:
@@ -248,8 +254,18 @@ def main() -> None:
     parser.add_argument('--cameras', default='fisheye', help='comma-separated camera presets')
     parser.add_argument('--modes', default=','.join(MODES), help='comma-separated of '
                         f'{", ".join(MODES)}')
+    parser.add_argument('--algorithms', default=','.join(ALGORITHMS_MEASURED),
+                        help='comma-separated learners (dock_learning.algorithms)')
+    parser.add_argument('--goal-distance', type=float, default=TaskConfig.goal_distance_m,
+                        help="the goal's distance, m (Table IV's by default; a camera that "
+                        'cannot see the square there needs a farther one)')
+    parser.add_argument('--name', default='reset', help='results/bench/NAME.json')
+    parser.add_argument('--table', metavar='JSON', help='only print (and with --docs write) '
+                        "the tables of an earlier run's results/bench/NAME.json")
+    parser.add_argument('--jobs', type=int, default=None,
+                        help='sessions run at once (default: all cores)')
     parser.add_argument('--docs', action='store_true', help='write the table into '
-                        'docs/unattended.md')
+                        'docs/unattended.md, between the markers named by --name')
     parser.add_argument('--visibility', action='store_true', help='only measure where each '
                         'camera preset sees the square; writes results/bench/camera_view.json')
     args = parser.parse_args()
@@ -263,26 +279,53 @@ def main() -> None:
                      for camera, v in views.items()]))
         write('camera_view', views)
         return
-    algorithm = algorithm_name()
-    sessions, summary = [], {}
-    for camera in args.cameras.split(','):
-        for mode in args.modes.split(','):
-            runs = [session(mode, seed, args.preset, camera, args.trials, algorithm)
-                    for seed in range(args.seeds)]
-            sessions += runs
-            summary[f'{camera}/{mode}'] = summarise(runs, args.preset)
-            print(f'{camera}/{mode}: {summary[f"{camera}/{mode}"]}', flush=True)
-    title = (f'{algorithm}, {args.trials} learning trials per session, {args.seeds} seeds, '
-             f'preset {args.preset}')
-    text = table(title, HEADER, rows(summary))
+    if args.table:
+        text = render(json.loads(pathlib.Path(args.table).read_text())['results'])
+        print(text)
+        if args.docs:
+            write_docs(args.name, text)
+            print(f'wrote {pathlib.Path(DOCS).relative_to(ROOT)}')
+        return
+    algorithms = args.algorithms.split(',')
+    unknown = sorted(set(algorithms) - set(ALGORITHMS))
+    if unknown:
+        parser.error(f'unknown learner(s) {unknown}; known: {", ".join(ALGORITHMS)}')
+    configs = [(algorithm, camera, mode) for algorithm in algorithms
+               for camera in args.cameras.split(',') for mode in args.modes.split(',')]
+    tasks = [(mode, seed, args.preset, camera, args.trials, algorithm, args.goal_distance)
+             for algorithm, camera, mode in configs for seed in range(args.seeds)]
+    # Sessions are independent: one per core, each single-threaded (dock_learning sets BLAS).
+    with multiprocessing.Pool(args.jobs or os.cpu_count()) as pool:
+        sessions = pool.starmap(session, tasks)
+    summary = {}
+    for algorithm, camera, mode in configs:
+        runs = [s for s in sessions if (s['algorithm'], s['camera'], s['mode']) == (
+            algorithm, camera, mode)]
+        summary[f'{algorithm}/{camera}/{mode}'] = summarise(runs, args.preset)
+    results = {'algorithms': algorithms, 'preset': args.preset,
+               'goal_distance_m': args.goal_distance, 'learning_trials': args.trials,
+               'seeds': args.seeds, 'summary': summary, 'sessions': sessions}
+    text = render(results)
     print(text)
-    path = write('reset', {'algorithm': algorithm, 'preset': args.preset,
-                           'learning_trials': args.trials, 'summary': summary,
-                           'sessions': sessions})
+    path = write(args.name, results)
     print(f'wrote {path.relative_to(ROOT)}')
     if args.docs:
-        write_docs(text)
+        write_docs(args.name, text)
         print(f'wrote {pathlib.Path(DOCS).relative_to(ROOT)}')
+
+
+def render(results: dict[str, Any]) -> str:
+    """The run's two tables: per configuration, and each session's evaluations."""
+    title = (f"{results['learning_trials']} learning trials per session, {results['seeds']} "
+             f"seeds, preset {results['preset']}, goal within {results['goal_distance_m']:g} m")
+    return table(title, HEADER, rows(results['summary'])) + '\n' + table(
+        'greedy success of each evaluation (20 trials) after 5, 10, ... learning trials',
+        ['learner', 'camera', 'reset', 'seed', 'evaluations', 'learning trials ended'],
+        [[label(s['algorithm']), s['camera'], s['mode'], s['seed'],
+          ' '.join(f"{e['success']:.2f}" for e in s['evaluations']),
+          ', '.join(f'{n} {outcome}' for outcome, n in sorted(collections.Counter(
+              t['outcome'] for t in s['trials'] if t['learning']).items()))]
+         for s in results['sessions']])
 
 
 if __name__ == '__main__':
