@@ -38,7 +38,7 @@ from dock_learning.errors import ConfigError
 from dock_learning.lspi_agents import SampleStore
 
 __all__ = ['LandingMap', 'ModelLspiPlus', 'ModelLspiPlusConfig', 'RewardModel',
-           'interpolation_weights', 'local_linear_steps', 'multilinear']
+           'interpolation_weights', 'local_linear_steps', 'multilinear', 'solve_small']
 
 RewardModel = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 """The task's reward function: next states (n, d) -> (reward (n,), terminated (n,))."""
@@ -109,22 +109,25 @@ def interpolation_weights(shape: tuple[int, ...], u: np.ndarray
     The grid is regular over [0, 1]^d with `shape` points; the value at u is
     sum(values.ravel()[index] * weight, axis=1).
     """
-    dims = np.array(shape)
-    n, d = u.shape
-    x = np.clip(u, 0.0, 1.0) * (dims - 1)
-    i = np.minimum(x.astype(np.int64), dims - 2)
-    f = x - i
+    d = u.shape[1]
     strides = [int(np.prod(shape[j + 1:])) for j in range(d)]  # C order, as ravel()
-    base = i @ np.array(strides, dtype=np.int64)
-    index = np.empty((n, 2 ** d), dtype=np.int64)
-    weight = np.empty((n, 2 ** d))
-    for c, corner in enumerate(itertools.product((0, 1), repeat=d)):
-        index[:, c] = base + sum(s for s, up in zip(strides, corner) if up)
-        w = f[:, 0] if corner[0] else 1.0 - f[:, 0]
+    # One dimension at a time on contiguous columns: numpy is slow on a short trailing axis.
+    base, low, high = 0, [], []
+    for j, column in enumerate(np.ascontiguousarray(u.T)):
+        x = np.clip(column, 0.0, 1.0) * (shape[j] - 1)
+        i = np.minimum(x.astype(np.int64), shape[j] - 2)
+        f = x - i
+        base = base + i * strides[j]
+        low.append(1.0 - f)
+        high.append(f)
+    index, weight = [], []
+    for corner in itertools.product((0, 1), repeat=d):
+        index.append(base + sum(s for s, up in zip(strides, corner) if up))
+        w = high[0] if corner[0] else low[0]
         for j in range(1, d):
-            w = w * (f[:, j] if corner[j] else 1.0 - f[:, j])
-        weight[:, c] = w
-    return index, weight
+            w = w * (high[j] if corner[j] else low[j])
+        weight.append(w)
+    return np.stack(index, axis=1), np.stack(weight, axis=1)
 
 
 def multilinear(table: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -143,24 +146,51 @@ def local_linear_steps(u: np.ndarray, step: np.ndarray, nodes: np.ndarray, k: in
     extrapolation. Returns the fitted steps (m, d) and the fit's residuals at the neighbours
     (m, k, d), nearest first, inflated by sqrt(k / (k - d - 1)) for the parameters fitted.
     """
-    k = min(k, len(u))
+    k, d, m = min(k, len(u)), u.shape[1], len(nodes)
     _, j = cKDTree(u).query(nodes, k=k)
-    j = j.reshape(len(nodes), k)
-    x, y = u[j], step[j]
+    # Laid out (d, k, m), the nodes last: numpy reduces over the neighbours far faster so than
+    # over a short trailing axis, and the d x d normal equations are a few such sums.
+    xy = np.take(np.concatenate([u.T, step.T]), j.reshape(m, k).T, axis=1)
+    x, y = xy[:d], xy[d:]
     mean = y.mean(axis=1)
-    d = u.shape[1]
+    yc = y - mean[:, None]
     if k <= d + 1:
-        return mean, y - mean[:, None]
+        return mean.T, yc.transpose(2, 1, 0)
     centre = x.mean(axis=1)
-    xc, yc = x - centre[:, None], y - mean[:, None]
-    xt = xc.transpose(0, 2, 1)
-    a = xt @ xc
+    xc = x - centre[:, None]
+    a, b = np.empty((m, d, d)), np.empty((m, d, d))
+    for p in range(d):
+        for q in range(d):
+            if q >= p:
+                a[:, p, q] = a[:, q, p] = (xc[p] * xc[q]).sum(axis=0)
+            b[:, p, q] = (xc[p] * yc[q]).sum(axis=0)
     scale = np.trace(a, axis1=1, axis2=2) / d
     a += (ridge * scale + 1e-12)[:, None, None] * np.eye(d)
-    slope = np.linalg.solve(a, xt @ yc)
-    offset = np.clip(nodes, x.min(axis=1), x.max(axis=1)) - centre
-    residual = (yc - xc @ slope) * np.sqrt(k / (k - d - 1))
-    return mean + (offset[:, None, :] @ slope)[:, 0], residual
+    slope = solve_small(a, b)
+    offset = np.clip(nodes.T, x.min(axis=1), x.max(axis=1)) - centre
+    fitted, residual = mean.copy(), yc.copy()
+    for p in range(d):
+        for q in range(d):
+            fitted[q] += offset[p] * slope[:, p, q]
+            residual[q] -= xc[p] * slope[:, p, q]
+    residual *= np.sqrt(k / (k - d - 1))
+    return fitted.T, residual.transpose(2, 1, 0)
+
+
+def solve_small(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.linalg.solve(a, b) for a stack of small systems a (m, d, d), b (m, d, e).
+
+    For d = 2 by Cramer's rule, several times faster than LAPACK on tiny matrices.
+    """
+    if a.shape[1] != 2:
+        return np.linalg.solve(a, b)
+    a00, a01, a10, a11 = a[:, 0, 0], a[:, 0, 1], a[:, 1, 0], a[:, 1, 1]
+    det = a00 * a11 - a01 * a10
+    b0, b1 = b[:, 0], b[:, 1]
+    out = np.empty(b.shape)
+    out[:, 0] = (a11[:, None] * b0 - a01[:, None] * b1) / det[:, None]
+    out[:, 1] = (a00[:, None] * b1 - a10[:, None] * b0) / det[:, None]
+    return out
 
 
 class LandingMap:
@@ -178,13 +208,14 @@ class LandingMap:
         # Real endings lie just outside the box when the robot left it: clip them onto it.
         _, nearest = cKDTree(np.clip(landings, 0.0, 1.0)).query(raster)
         self.shape = np.array(shape)
-        self.strides = np.array([int(np.prod(shape[j + 1:])) for j in range(len(shape))])
+        self.strides = np.array([float(np.prod(shape[j + 1:])) for j in range(len(shape))])
         self.reward, self.end = rewards[nearest], absorbing[nearest]
 
     def __call__(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(reward, terminated) of the nearest real landing to each point (n, d), in the box."""
-        i = np.rint(np.clip(points, 0.0, 1.0) * (self.shape - 1)).astype(np.int64)
-        flat = i @ self.strides
+        # The flat index in floating point (exact: integers far below 2^53), a BLAS product.
+        i = np.rint(np.clip(points, 0.0, 1.0) * (self.shape - 1))
+        flat = (i @ self.strides).astype(np.int64)
         return self.reward[flat], self.end[flat]
 
 
@@ -305,24 +336,11 @@ class ModelLspiPlus(Agent):
         have ended. (A step that ends in a non-terminal state is taken not to have crossed a
         terminal region on the way, true of the dock's goal and bounds.)
         """
-        m = self.config.event_substeps
         n, k, d = step.shape
-        points = self.nodes[:, None, :] + step
-        flat = points.reshape(-1, d)
-        reward, terminated = self.judge(flat)
-        hit = np.flatnonzero(terminated)
-        if hit.size and m > 1:
-            t = np.arange(1, m + 1) / m
-            start = np.repeat(self.nodes, k, axis=0)[hit]
-            walk = start[:, None, :] + t[None, :, None] * (flat[hit] - start)[:, None, :]
-            r_walk, end_walk = self.judge(walk.reshape(-1, d))
-            r_walk, end_walk = r_walk.reshape(-1, m), end_walk.reshape(-1, m)
-            first = end_walk.argmax(axis=1)
-            rows = np.arange(hit.size)
-            flat = flat.copy()
-            flat[hit] = walk[rows, first]
-            reward[hit] = r_walk[rows, first]
-        return flat.reshape(n, k, d), reward.reshape(n, k), terminated.reshape(n, k)
+        points = (self.nodes[:, None, :] + step).reshape(-1, d)
+        reward, terminated = self.judge(points)
+        self.walk_to_first_end(points, reward, terminated, k, self.judge)
+        return points.reshape(n, k, d), reward.reshape(n, k), terminated.reshape(n, k)
 
     def landing_outcomes(self, step: np.ndarray, landings: 'LandingMap'
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -333,24 +351,41 @@ class ModelLspiPlus(Agent):
         whose end is judged terminal is walked at event_substeps points and judged at the
         first one judged terminal, as events() does with the reward function.
         """
-        m = self.config.event_substeps
         n, k, d = step.shape
         points = (self.nodes[:, None, :] + step).reshape(-1, d)
         reward, end = landings(points)
-        hit = np.flatnonzero(end)
-        if hit.size and m > 1:
-            t = np.arange(1, m + 1) / m
-            start = np.repeat(self.nodes, k, axis=0)[hit]
-            walk = start[:, None, :] + t[None, :, None] * (points[hit] - start)[:, None, :]
-            r_walk, end_walk = landings(walk.reshape(-1, d))
-            r_walk, end_walk = r_walk.reshape(-1, m), end_walk.reshape(-1, m)
-            first = end_walk.argmax(axis=1)
-            rows = np.arange(hit.size)
-            points = points.copy()
-            points[hit] = walk[rows, first]
-            reward = reward.copy()
-            reward[hit] = r_walk[rows, first]
+        self.walk_to_first_end(points, reward, end, k, landings)
         return points.reshape(n, k, d), reward.reshape(n, k), end.reshape(n, k)
+
+    def walk_to_first_end(self, points: np.ndarray, reward: np.ndarray, end: np.ndarray,
+                          k: int, judge: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+                          ) -> None:
+        """Move each terminal landing to where its step first ends the trial, in place.
+
+        points (nodes * k, d) are the landings of k steps per node, reward and end their
+        judgement. A step whose landing is terminal is sampled at t = 1/m, 2/m, ..., 1 of the
+        way (m = event_substeps) and judged at its first terminal sample; should none be
+        (rounding at t = 1), at its first. The samples are judged in order of t, each only
+        for the steps still walking, as most end early.
+        """
+        m = self.config.event_substeps
+        hit = np.flatnonzero(end)
+        if not hit.size or m <= 1:
+            return
+        start = self.nodes[hit // k]
+        delta = points[hit] - start
+        walking = np.arange(hit.size)
+        for i in range(1, m + 1):
+            sample = start[walking] + (i / m) * delta[walking]
+            r, ended = judge(sample)
+            if i == 1:
+                first, first_reward = sample, r
+            done = hit[walking[ended]]
+            points[done], reward[done] = sample[ended], r[ended]
+            walking = walking[~ended]
+            if not walking.size:
+                return
+        points[hit[walking]], reward[hit[walking]] = first[walking], first_reward[walking]
 
     def judge(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The reward function at scaled points (n, d): (reward, terminated) as arrays."""
@@ -396,31 +431,35 @@ class ModelLspiPlus(Agent):
         """Value iteration on a model from values v (Gordon's averager): (V, Q)."""
         c = self.config
         nexts, rewards, ends = model
+        n, d = self.nodes.shape
         # The landings stay put during the sweeps: their interpolation weights are computed
-        # once, with the discount and the termination folded in.
-        n = len(self.nodes)
-        backup, mean_reward = [], []
+        # once, with the discount and the termination folded in, as one matrix whose rows are
+        # (action, node), so that a sweep is one sparse product.
+        data, indices, lengths, reward = [], [], [], []
         for a in range(self.n_actions):
             k = nexts[a].shape[1]
-            index, weight = interpolation_weights(c.grid_points,
-                                                  nexts[a].reshape(-1, self.low.size))
-            weight = (c.gamma / k) * weight * ~ends[a].reshape(-1)[:, None]
-            indptr = np.arange(0, index.size + 1, k * index.shape[1])
-            matrix = sparse.csr_matrix((weight.ravel(), index.ravel(), indptr), (n, n))
-            matrix.sum_duplicates()  # successors close together share grid corners
-            backup.append(matrix)
-            mean_reward.append(rewards[a].mean(axis=1))
-        rewards = mean_reward
+            index, weight = interpolation_weights(c.grid_points, nexts[a].reshape(-1, d))
+            data.append(((c.gamma / k) * weight * ~ends[a].reshape(-1)[:, None]).ravel())
+            indices.append(index.ravel())
+            lengths.append(np.full(n, index.size // n))
+            reward.append(rewards[a].mean(axis=1))
+        indptr = np.concatenate([[0], np.cumsum(np.concatenate(lengths))])
+        backup = sparse.csr_matrix((np.concatenate(data), np.concatenate(indices), indptr),
+                                   (self.n_actions * n, n))
+        backup.sum_duplicates()  # successors close together share grid corners
+        reward = np.concatenate(reward)
         self.sweeps = 0
         for _ in range(c.max_sweeps):
             self.sweeps += 1
-            q = np.stack([rewards[a] + backup[a] @ v for a in range(self.n_actions)], axis=1)
-            v_new = q.max(axis=1)
+            q = reward + backup @ v
+            # The actions' rows are contiguous blocks: a maximum over them, not over a short
+            # trailing axis.
+            v_new = q.reshape(self.n_actions, n).max(axis=0)
             done = np.abs(v_new - v).max() < c.tol
             v = v_new
             if done:
                 break
-        return v, q
+        return v, q.reshape(self.n_actions, n).T.copy()
 
     def state_arrays(self) -> dict[str, np.ndarray]:
         return {'v': self.v, 'q': self.q, 'v_act': self.v_act, 'q_act': self.q_act,
