@@ -7,7 +7,8 @@ import pytest
 
 from dock_learning.algorithms import make_agent
 from dock_learning.errors import ConfigError
-from dock_learning.model_based import LandingMap, local_linear_steps, multilinear
+from dock_learning.model_based import (LandingMap, local_linear_steps, multilinear,
+                                       solve_small)
 
 LOW, HIGH = np.array([0.0, 0.0]), np.array([1.0, 1.0])
 
@@ -243,3 +244,105 @@ def test_learned_outcomes_judge_a_step_where_it_first_meets_a_real_ending() -> N
                        grid_points=(11, 11), event_substeps=1)
     _, reward, end = agent.landing_outcomes(step, landings)
     assert end[node, 0] and reward[node, 0] == -5.0  # judged where the step ends
+
+
+def reference_local_linear(u, step, nodes, k, ridge):
+    """local_linear_steps node by node: the k nearest by sorting, a ridge fit by LAPACK."""
+    d = u.shape[1]
+    fitted, residuals = [], []
+    for node in nodes:
+        j = np.argsort(np.linalg.norm(u - node, axis=1))[:k]
+        x, y = u[j], step[j]
+        xc, yc = x - x.mean(axis=0), y - y.mean(axis=0)
+        a = xc.T @ xc
+        a += (ridge * np.trace(a) / d + 1e-12) * np.eye(d)
+        slope = np.linalg.solve(a, xc.T @ yc)
+        offset = np.clip(node, x.min(axis=0), x.max(axis=0)) - x.mean(axis=0)
+        fitted.append(y.mean(axis=0) + offset @ slope)
+        residuals.append((yc - xc @ slope) * np.sqrt(k / (k - d - 1)))
+    return np.array(fitted), np.array(residuals)
+
+
+@pytest.mark.parametrize('d', [2, 3])
+def test_local_linear_steps_are_the_per_node_ridge_fit(d: int) -> None:
+    """The batched fit equals a plain per-node ridge fit, in 2-D (Cramer) and 3-D (LAPACK)."""
+    rng = np.random.default_rng(d)
+    u = rng.random((300, d))
+    step = np.sin(3 * u) * 0.1 + rng.normal(0, 0.01, u.shape)
+    nodes = rng.uniform(-0.2, 1.2, (50, d))  # outside the data too: the clipped offset
+    fitted, residual = local_linear_steps(u, step, nodes, 12, 0.1)
+    expected_fitted, expected_residual = reference_local_linear(u, step, nodes, 12, 0.1)
+    np.testing.assert_allclose(fitted, expected_fitted, rtol=1e-10, atol=1e-13)
+    np.testing.assert_allclose(residual, expected_residual, rtol=1e-10, atol=1e-13)
+
+
+def test_solve_small_is_numpys_solve() -> None:
+    """The 2x2 systems by Cramer's rule give np.linalg.solve's answer."""
+    rng = np.random.default_rng(5)
+    m = rng.normal(size=(100, 2, 2))
+    a = m @ m.transpose(0, 2, 1) + 0.01 * np.eye(2)
+    b = rng.normal(size=(100, 2, 3))
+    np.testing.assert_allclose(solve_small(a, b), np.linalg.solve(a, b), rtol=1e-9, atol=1e-12)
+
+
+def test_solve_is_plain_value_iteration() -> None:
+    """solve() on a random model equals value iteration written out node by node.
+
+    Successors land in shared cells and outside the box, some end the trial, and the actions
+    have different numbers of successors.
+    """
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0),
+                       grid_points=(5, 4), tol=1e-6, gamma=0.9)
+    rng = np.random.default_rng(6)
+    n = len(agent.nodes)
+    nexts = [rng.uniform(-0.1, 1.1, (n, k, 2)) for k in (3, 1)]
+    rewards = [rng.normal(size=(n, k)) for k in (3, 1)]
+    ends = [rng.random((n, k)) < 0.3 for k in (3, 1)]
+    v0 = rng.normal(size=n)
+    v, q = agent.solve((nexts, rewards, ends), v0)
+    expected_v, sweeps = v0, 0
+    while True:
+        sweeps += 1
+        table = expected_v.reshape(5, 4)
+        expected_q = np.zeros((n, 2))
+        for node in range(n):
+            for a in range(2):
+                for s in range(nexts[a].shape[1]):
+                    later = 0.0 if ends[a][node, s] else multilinear(
+                        table, nexts[a][node, s][None])[0]
+                    expected_q[node, a] += (rewards[a][node, s] + 0.9 * later) / len(
+                        rewards[a][node])
+        done = np.abs(expected_q.max(axis=1) - expected_v).max() < 1e-6
+        expected_v = expected_q.max(axis=1)
+        if done:
+            break
+    assert agent.sweeps == sweeps
+    np.testing.assert_allclose(q, expected_q, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(v, expected_v, rtol=1e-12, atol=1e-12)
+
+
+def test_the_walk_to_a_steps_first_ending_judges_every_sample_in_order() -> None:
+    """landing_outcomes equals judging all event_substeps samples of each terminal step.
+
+    The reference takes the first terminal sample, or the first sample should none be.
+    """
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0),
+                       grid_points=(9, 9), event_substeps=7)
+    rng = np.random.default_rng(7)
+    landings = LandingMap(rng.random((30, 2)), rng.normal(size=30), rng.random(30) < 0.4,
+                          (41, 41))
+    step = rng.normal(0, 0.3, (len(agent.nodes), 3, 2))
+    points, reward, end = agent.landing_outcomes(step, landings)
+    starts = np.repeat(agent.nodes, 3, axis=0)
+    ends = starts + step.reshape(-1, 2)
+    expected_reward, expected_end = landings(ends)
+    expected_points = ends.copy()
+    for i in np.flatnonzero(expected_end):
+        walk = starts[i] + (np.arange(1, 8) / 7)[:, None] * (ends[i] - starts[i])
+        r, e = landings(walk)
+        first = int(np.argmax(e))
+        expected_points[i], expected_reward[i] = walk[first], r[first]
+    assert expected_end.sum() > 20
+    np.testing.assert_array_equal(end.reshape(-1), expected_end)
+    np.testing.assert_array_equal(reward.reshape(-1), expected_reward)
+    np.testing.assert_array_equal(points.reshape(-1, 2), expected_points)
