@@ -37,7 +37,7 @@ from dock_learning.agent import Agent
 from dock_learning.errors import ConfigError
 from dock_learning.lspi_agents import SampleStore
 
-__all__ = ['LandingMap', 'ModelLspiPlus', 'ModelLspiPlusConfig', 'RewardModel',
+__all__ = ['LandingMap', 'ModelLspiPlus', 'ModelLspiPlusConfig', 'RewardModel', 'cell_weights',
            'interpolation_weights', 'local_linear_steps', 'multilinear', 'solve_small']
 
 RewardModel = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -109,6 +109,17 @@ def interpolation_weights(shape: tuple[int, ...], u: np.ndarray
     The grid is regular over [0, 1]^d with `shape` points; the value at u is
     sum(values.ravel()[index] * weight, axis=1).
     """
+    base, offsets, weights = cell_weights(shape, u)
+    return base[:, None] + offsets, np.stack(weights, axis=1)
+
+
+def cell_weights(shape: tuple[int, ...], u: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """interpolation_weights() by cell: the cell, its corners' offsets and their weights.
+
+    Returns the flat index of each point's cell (its lowest corner), (n,), the corners'
+    offsets from it (2^d,) and the 2^d corners' weights, each (n,).
+    """
     d = u.shape[1]
     strides = [int(np.prod(shape[j + 1:])) for j in range(d)]  # C order, as ravel()
     # One dimension at a time on contiguous columns: numpy is slow on a short trailing axis.
@@ -120,14 +131,14 @@ def interpolation_weights(shape: tuple[int, ...], u: np.ndarray
         base = base + i * strides[j]
         low.append(1.0 - f)
         high.append(f)
-    index, weight = [], []
+    offsets, weights = [], []
     for corner in itertools.product((0, 1), repeat=d):
-        index.append(base + sum(s for s, up in zip(strides, corner) if up))
+        offsets.append(sum(s for s, up in zip(strides, corner) if up))
         w = high[0] if corner[0] else low[0]
         for j in range(1, d):
             w = w * (high[j] if corner[j] else low[j])
-        weight.append(w)
-    return np.stack(index, axis=1), np.stack(weight, axis=1)
+        weights.append(w)
+    return base, np.array(offsets), weights
 
 
 def multilinear(table: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -438,15 +449,27 @@ class ModelLspiPlus(Agent):
         data, indices, lengths, reward = [], [], [], []
         for a in range(self.n_actions):
             k = nexts[a].shape[1]
-            index, weight = interpolation_weights(c.grid_points, nexts[a].reshape(-1, d))
-            data.append(((c.gamma / k) * weight * ~ends[a].reshape(-1)[:, None]).ravel())
-            indices.append(index.ravel())
-            lengths.append(np.full(n, index.size // n))
+            base, offsets, weights = cell_weights(c.grid_points, nexts[a].reshape(-1, d))
+            keep = (c.gamma / k) * ~ends[a].reshape(-1)
+            # A node's successors in one cell share its corners: summed per cell (its
+            # successors sorted by cell) they make a few entries per row, where summing all
+            # duplicates of the sparse matrix would sort every row's entries.
+            order = (np.argsort(base.reshape(n, k), axis=1, kind='stable')
+                     + np.arange(0, n * k, k)[:, None]).ravel()
+            cells = base[order]
+            first = np.ones(n * k, dtype=bool)
+            first[1:] = cells[1:] != cells[:-1]
+            first[::k] = True
+            starts = np.flatnonzero(first)
+            keep = keep[order]
+            data.append(np.stack([np.add.reduceat(w[order] * keep, starts) for w in weights],
+                                 axis=1).ravel())
+            indices.append((cells[starts][:, None] + offsets).ravel())
+            lengths.append(np.bincount(starts // k, minlength=n) * len(offsets))
             reward.append(rewards[a].mean(axis=1))
         indptr = np.concatenate([[0], np.cumsum(np.concatenate(lengths))])
         backup = sparse.csr_matrix((np.concatenate(data), np.concatenate(indices), indptr),
                                    (self.n_actions * n, n))
-        backup.sum_duplicates()  # successors close together share grid corners
         reward = np.concatenate(reward)
         self.sweeps = 0
         for _ in range(c.max_sweeps):
