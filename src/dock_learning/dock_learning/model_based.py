@@ -25,6 +25,7 @@ Everything is in the state box scaled to [0, 1]^d, so no unit or task constant i
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import itertools
 from typing import Callable
@@ -215,12 +216,38 @@ class LandingMap:
     def __init__(self, landings: np.ndarray, rewards: np.ndarray, absorbing: np.ndarray,
                  shape: tuple[int, ...]) -> None:
         axes = [np.linspace(0.0, 1.0, p) for p in shape]
-        raster = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing='ij')], axis=1)
+        self.raster = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing='ij')], axis=1)
         # Real endings lie just outside the box when the robot left it: clip them onto it.
-        _, nearest = cKDTree(np.clip(landings, 0.0, 1.0)).query(raster)
+        self.landings = np.clip(landings, 0.0, 1.0)
+        self.rewards, self.absorbing = rewards, absorbing
+        _, nearest = cKDTree(self.landings).query(self.raster)
         self.shape = np.array(shape)
         self.strides = np.array([float(np.prod(shape[j + 1:])) for j in range(len(shape))])
-        self.reward, self.end = rewards[nearest], absorbing[nearest]
+        self.look_up(nearest)
+
+    def look_up(self, nearest: np.ndarray) -> None:
+        """Judge each raster point by the landing nearest[point]."""
+        self.nearest = nearest
+        self.reward, self.end = self.rewards[nearest], self.absorbing[nearest]
+
+    def resample(self, rows: np.ndarray) -> LandingMap:
+        """The map of the landings rows selects (with repetition), from this one.
+
+        It equals LandingMap(landings[rows], rewards[rows], absorbing[rows], shape): a raster
+        point whose nearest landing is selected keeps it, only the others are looked up again,
+        among the selected landings (a resample leaves out about a third of them).
+        """
+        chosen = np.zeros(len(self.landings), dtype=bool)
+        chosen[rows] = True
+        kept = np.flatnonzero(chosen)
+        nearest = self.nearest.copy()
+        lost = np.flatnonzero(~chosen[nearest])
+        if lost.size:
+            _, j = cKDTree(self.landings[kept]).query(self.raster[lost])
+            nearest[lost] = kept[j]
+        out = copy.copy(self)
+        out.look_up(nearest)
+        return out
 
     def __call__(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(reward, terminated) of the nearest real landing to each point (n, d), in the box."""
@@ -279,7 +306,7 @@ class ModelLspiPlus(Agent):
         if self.samples.n and due:
             self.plan()
 
-    def model(self, rows: np.ndarray | None = None
+    def model(self, rows: np.ndarray | None = None, landings: LandingMap | None = None
               ) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
         """Per action: predicted next states (scaled), rewards and terminations of every node.
 
@@ -289,15 +316,17 @@ class ModelLspiPlus(Agent):
         the nearest `noise_samples` neighbours (the actuation noise as observed; 0: the fitted
         step alone). The outcome is where the reward function says the step first ends the
         trial or, without it, that of the real landing nearest to where the step first comes
-        near a real ending (landing_outcomes).
+        near a real ending (landing_outcomes); landings is landing_map(), when already made.
         """
         s = self.samples
         c = self.config
-        rows = np.arange(s.n) if rows is None else rows
-        u, u_next = self.scale(s.view('s')[rows]), self.scale(s.view('s_next')[rows])
-        a, absorbing, r = s.view('a')[rows], s.view('absorbing')[rows], s.view('r')[rows]
+        select = np.arange(s.n) if rows is None else rows
+        u, u_next = self.scale(s.view('s')[select]), self.scale(s.view('s_next')[select])
+        a, absorbing = s.view('a')[select], s.view('absorbing')[select]
         known = self.reward_model is not None
-        landings = None if known else LandingMap(u_next, r, absorbing, c.outcome_raster)
+        if not known:
+            landings = self.landing_map() if landings is None else landings
+            landings = landings if rows is None else landings.resample(rows)
         nexts, rewards, ends = [], [], []
         for action in range(self.n_actions):
             # Displacements of full steps: a transition cut short by the end of the trial
@@ -405,15 +434,22 @@ class ModelLspiPlus(Agent):
         return (np.array(reward, dtype=float).reshape(len(points)),
                 np.array(terminated, dtype=bool).reshape(len(points)))
 
+    def landing_map(self) -> LandingMap:
+        """The LandingMap of every transition's landing (scaled)."""
+        s = self.samples
+        return LandingMap(self.scale(s.view('s_next')), s.view('r'), s.view('absorbing'),
+                          self.config.outcome_raster)
+
     def plan(self) -> None:
         """Solve the model of all transitions for greedy(); a resample's for act()."""
-        self.v, self.q = self.solve(self.model(), self.v)
+        landings = None if self.reward_model is not None else self.landing_map()
+        self.v, self.q = self.solve(self.model(landings=landings), self.v)
         bootstrap = self.config.bootstrap
         if bootstrap is None:
             bootstrap = self.reward_model is None
         if bootstrap:
             rows = self.rng.integers(0, self.samples.n, self.samples.n)
-            self.v_act, self.q_act = self.solve(self.model(rows), self.v_act)
+            self.v_act, self.q_act = self.solve(self.model(rows, landings), self.v_act)
         else:
             self.v_act, self.q_act = self.v, self.q
 

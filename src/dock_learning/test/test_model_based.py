@@ -346,3 +346,17 @@ def test_the_walk_to_a_steps_first_ending_judges_every_sample_in_order() -> None
     np.testing.assert_array_equal(end.reshape(-1), expected_end)
     np.testing.assert_array_equal(reward.reshape(-1), expected_reward)
     np.testing.assert_array_equal(points.reshape(-1, 2), expected_points)
+
+
+def test_a_resampled_landing_map_is_the_map_of_the_resample() -> None:
+    """LandingMap.resample(rows) equals the map made from the selected landings."""
+    rng = np.random.default_rng(8)
+    landings = rng.uniform(-0.1, 1.1, (60, 2))
+    rewards, ends = rng.normal(size=60), rng.random(60) < 0.5
+    full = LandingMap(landings, rewards, ends, (31, 21))
+    rows = rng.integers(0, 60, 60)
+    resampled = full.resample(rows)
+    direct = LandingMap(landings[rows], rewards[rows], ends[rows], (31, 21))
+    assert not np.array_equal(resampled.reward, full.reward)
+    np.testing.assert_array_equal(resampled.reward, direct.reward)
+    np.testing.assert_array_equal(resampled.end, direct.end)
