@@ -39,7 +39,8 @@ from dock_learning.errors import ConfigError
 from dock_learning.lspi_agents import SampleStore
 
 __all__ = ['LandingMap', 'ModelLspiPlus', 'ModelLspiPlusConfig', 'RewardModel', 'cell_weights',
-           'interpolation_weights', 'local_linear_steps', 'multilinear', 'solve_small']
+           'interpolation_weights', 'local_linear_steps', 'multilinear', 'solve_small',
+           'tree']
 
 RewardModel = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 """The task's reward function: next states (n, d) -> (reward (n,), terminated (n,))."""
@@ -148,6 +149,15 @@ def multilinear(table: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.sum(table.ravel()[index] * weight, axis=1)
 
 
+def tree(points: np.ndarray) -> cKDTree:
+    """A k-d tree of points for exact nearest-neighbour queries.
+
+    Split at the sliding midpoint rather than the median: the same neighbours, found about a
+    fifth faster on the planner's queries (a grid of nodes or a raster).
+    """
+    return cKDTree(points, balanced_tree=False)
+
+
 def local_linear_steps(u: np.ndarray, step: np.ndarray, nodes: np.ndarray, k: int,
                        ridge: float) -> tuple[np.ndarray, np.ndarray]:
     """Displacement at each node from an affine fit to its k nearest transitions (u, step).
@@ -159,7 +169,7 @@ def local_linear_steps(u: np.ndarray, step: np.ndarray, nodes: np.ndarray, k: in
     (m, k, d), nearest first, inflated by sqrt(k / (k - d - 1)) for the parameters fitted.
     """
     k, d, m = min(k, len(u)), u.shape[1], len(nodes)
-    _, j = cKDTree(u).query(nodes, k=k)
+    _, j = tree(u).query(nodes, k=k)
     # Laid out (d, k, m), the nodes last: numpy reduces over the neighbours far faster so than
     # over a short trailing axis, and the d x d normal equations are a few such sums.
     xy = np.take(np.concatenate([u.T, step.T]), j.reshape(m, k).T, axis=1)
@@ -220,7 +230,7 @@ class LandingMap:
         # Real endings lie just outside the box when the robot left it: clip them onto it.
         self.landings = np.clip(landings, 0.0, 1.0)
         self.rewards, self.absorbing = rewards, absorbing
-        _, nearest = cKDTree(self.landings).query(self.raster)
+        _, nearest = tree(self.landings).query(self.raster)
         self.shape = np.array(shape)
         self.strides = np.array([float(np.prod(shape[j + 1:])) for j in range(len(shape))])
         self.look_up(nearest)
@@ -243,7 +253,7 @@ class LandingMap:
         nearest = self.nearest.copy()
         lost = np.flatnonzero(~chosen[nearest])
         if lost.size:
-            _, j = cKDTree(self.landings[kept]).query(self.raster[lost])
+            _, j = tree(self.landings[kept]).query(self.raster[lost])
             nearest[lost] = kept[j]
         out = copy.copy(self)
         out.look_up(nearest)
@@ -361,7 +371,7 @@ class ModelLspiPlus(Agent):
         if c.dynamics == 'local_linear':
             return local_linear_steps(u, step, self.nodes, c.neighbours, c.linear_ridge)
         k = min(c.neighbours, len(u))
-        _, j = cKDTree(u).query(self.nodes, k=k)
+        _, j = tree(u).query(self.nodes, k=k)
         near = step[j.reshape(len(self.nodes), k)]
         mean = near.mean(axis=1)
         return mean, near - mean[:, None]
