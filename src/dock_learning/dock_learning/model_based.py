@@ -39,8 +39,8 @@ from dock_learning.errors import ConfigError
 from dock_learning.lspi_agents import SampleStore
 
 __all__ = ['LandingMap', 'ModelLspiPlus', 'ModelLspiPlusConfig', 'RewardModel', 'cell_weights',
-           'interpolation_weights', 'local_linear_steps', 'multilinear', 'solve_small',
-           'tree']
+           'interpolation_weights', 'kd_tree', 'local_linear_steps', 'multilinear',
+           'solve_small']
 
 RewardModel = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 """The task's reward function: next states (n, d) -> (reward (n,), terminated (n,))."""
@@ -149,7 +149,7 @@ def multilinear(table: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.sum(table.ravel()[index] * weight, axis=1)
 
 
-def tree(points: np.ndarray) -> cKDTree:
+def kd_tree(points: np.ndarray) -> cKDTree:
     """A k-d tree of points for exact nearest-neighbour queries.
 
     Split at the sliding midpoint rather than the median: the same neighbours, found about a
@@ -169,8 +169,8 @@ def local_linear_steps(u: np.ndarray, step: np.ndarray, nodes: np.ndarray, k: in
     (m, k, d), nearest first, inflated by sqrt(k / (k - d - 1)) for the parameters fitted.
     """
     k, d, m = min(k, len(u)), u.shape[1], len(nodes)
-    _, j = tree(u).query(nodes, k=k)
-    # Laid out (d, k, m), the nodes last: numpy reduces over the neighbours far faster so than
+    _, j = kd_tree(u).query(nodes, k=k)
+    # Laid out (d, k, m), the nodes last: numpy reduces over the neighbours far faster than
     # over a short trailing axis, and the d x d normal equations are a few such sums.
     xy = np.take(np.concatenate([u.T, step.T]), j.reshape(m, k).T, axis=1)
     x, y = xy[:d], xy[d:]
@@ -230,9 +230,9 @@ class LandingMap:
         # Real endings lie just outside the box when the robot left it: clip them onto it.
         self.landings = np.clip(landings, 0.0, 1.0)
         self.rewards, self.absorbing = rewards, absorbing
-        _, nearest = tree(self.landings).query(self.raster)
+        _, nearest = kd_tree(self.landings).query(self.raster)
         self.shape = np.array(shape)
-        self.strides = np.array([float(np.prod(shape[j + 1:])) for j in range(len(shape))])
+        self.strides = [float(np.prod(shape[j + 1:])) for j in range(len(shape))]
         self.look_up(nearest)
 
     def look_up(self, nearest: np.ndarray) -> None:
@@ -253,7 +253,7 @@ class LandingMap:
         nearest = self.nearest.copy()
         lost = np.flatnonzero(~chosen[nearest])
         if lost.size:
-            _, j = tree(self.landings[kept]).query(self.raster[lost])
+            _, j = kd_tree(self.landings[kept]).query(self.raster[lost])
             nearest[lost] = kept[j]
         out = copy.copy(self)
         out.look_up(nearest)
@@ -261,9 +261,12 @@ class LandingMap:
 
     def __call__(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(reward, terminated) of the nearest real landing to each point (n, d), in the box."""
-        # The flat index in floating point (exact: integers far below 2^53), a BLAS product.
-        i = np.rint(np.clip(points, 0.0, 1.0) * (self.shape - 1))
-        flat = (i @ self.strides).astype(np.int64)
+        # The flat index summed in floating point (exact: integers far below 2^53), a column
+        # at a time: numpy is slow on a short trailing axis.
+        flat = np.zeros(len(points))
+        for j, (size, stride) in enumerate(zip(self.shape.tolist(), self.strides)):
+            flat += np.rint(np.clip(points[:, j], 0.0, 1.0) * (size - 1)) * stride
+        flat = flat.astype(np.int64)
         return self.reward[flat], self.end[flat]
 
 
@@ -371,7 +374,7 @@ class ModelLspiPlus(Agent):
         if c.dynamics == 'local_linear':
             return local_linear_steps(u, step, self.nodes, c.neighbours, c.linear_ridge)
         k = min(c.neighbours, len(u))
-        _, j = tree(u).query(self.nodes, k=k)
+        _, j = kd_tree(u).query(self.nodes, k=k)
         near = step[j.reshape(len(self.nodes), k)]
         mean = near.mean(axis=1)
         return mean, near - mean[:, None]
@@ -415,8 +418,8 @@ class ModelLspiPlus(Agent):
         points (nodes * k, d) are the landings of k steps per node, reward and end their
         judgement. A step whose landing is terminal is sampled at t = 1/m, 2/m, ..., 1 of the
         way (m = event_substeps) and judged at its first terminal sample; should none be
-        (rounding at t = 1), at its first. The samples are judged in order of t, each only
-        for the steps still walking, as most end early.
+        (rounding at t = 1), at its first. As most steps end early, the samples are judged in
+        blocks of t (1, 2-3, 4-7, ...), each only for the steps still walking.
         """
         m = self.config.event_substeps
         hit = np.flatnonzero(end)
@@ -425,16 +428,22 @@ class ModelLspiPlus(Agent):
         start = self.nodes[hit // k]
         delta = points[hit] - start
         walking = np.arange(hit.size)
-        for i in range(1, m + 1):
-            sample = start[walking] + (i / m) * delta[walking]
-            r, ended = judge(sample)
-            if i == 1:
-                first, first_reward = sample, r
-            done = hit[walking[ended]]
-            points[done], reward[done] = sample[ended], r[ended]
-            walking = walking[~ended]
+        low = 1
+        while low <= m:
+            t = np.arange(low, min(2 * low, m + 1)) / m
+            sample = start[walking, None, :] + t[None, :, None] * delta[walking, None, :]
+            r, ended = judge(sample.reshape(-1, points.shape[1]))
+            r, ended = r.reshape(len(walking), t.size), ended.reshape(len(walking), t.size)
+            if low == 1:
+                first, first_reward = sample[:, 0], r[:, 0]
+            found = np.flatnonzero(ended.any(axis=1))
+            at = ended[found].argmax(axis=1)
+            done = hit[walking[found]]
+            points[done], reward[done] = sample[found, at], r[found, at]
+            walking = np.delete(walking, found)
             if not walking.size:
                 return
+            low *= 2
         points[hit[walking]], reward[hit[walking]] = first[walking], first_reward[walking]
 
     def judge(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
