@@ -425,21 +425,25 @@ class ModelLspiPlus(Agent):
         hit = np.flatnonzero(end)
         if not hit.size or m <= 1:
             return
-        start = self.nodes[hit // k]
-        delta = points[hit] - start
+        d = points.shape[1]
+        # Laid out (dimension, step) and (sample, step): long inner loops for numpy.
+        start = np.ascontiguousarray(self.nodes[hit // k].T)
+        delta = points[hit].T - start
         walking = np.arange(hit.size)
         low = 1
         while low <= m:
             t = np.arange(low, min(2 * low, m + 1)) / m
-            sample = start[walking, None, :] + t[None, :, None] * delta[walking, None, :]
-            r, ended = judge(sample.reshape(-1, points.shape[1]))
-            r, ended = r.reshape(len(walking), t.size), ended.reshape(len(walking), t.size)
+            sample = np.empty((t.size, walking.size, d))
+            for j in range(d):
+                sample[:, :, j] = start[j, walking] + t[:, None] * delta[j, walking]
+            r, ended = judge(sample.reshape(-1, d))
+            r, ended = r.reshape(t.size, walking.size), ended.reshape(t.size, walking.size)
             if low == 1:
-                first, first_reward = sample[:, 0], r[:, 0]
-            found = np.flatnonzero(ended.any(axis=1))
-            at = ended[found].argmax(axis=1)
+                first, first_reward = sample[0], r[0]
+            found = np.flatnonzero(ended.any(axis=0))
+            at = ended[:, found].argmax(axis=0)
             done = hit[walking[found]]
-            points[done], reward[done] = sample[found, at], r[found, at]
+            points[done], reward[done] = sample[at, found], r[at, found]
             walking = np.delete(walking, found)
             if not walking.size:
                 return
