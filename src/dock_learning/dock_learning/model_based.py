@@ -25,6 +25,7 @@ Everything is in the state box scaled to [0, 1]^d, so no unit or task constant i
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import itertools
 from typing import Callable
@@ -37,8 +38,9 @@ from dock_learning.agent import Agent
 from dock_learning.errors import ConfigError
 from dock_learning.lspi_agents import SampleStore
 
-__all__ = ['LandingMap', 'ModelLspiPlus', 'ModelLspiPlusConfig', 'RewardModel',
-           'interpolation_weights', 'local_linear_steps', 'multilinear']
+__all__ = ['LandingMap', 'ModelLspiPlus', 'ModelLspiPlusConfig', 'RewardModel', 'cell_weights',
+           'interpolation_weights', 'kd_tree', 'local_linear_steps', 'multilinear',
+           'solve_small']
 
 RewardModel = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 """The task's reward function: next states (n, d) -> (reward (n,), terminated (n,))."""
@@ -109,28 +111,51 @@ def interpolation_weights(shape: tuple[int, ...], u: np.ndarray
     The grid is regular over [0, 1]^d with `shape` points; the value at u is
     sum(values.ravel()[index] * weight, axis=1).
     """
-    dims = np.array(shape)
-    n, d = u.shape
-    x = np.clip(u, 0.0, 1.0) * (dims - 1)
-    i = np.minimum(x.astype(np.int64), dims - 2)
-    f = x - i
+    base, offsets, weights = cell_weights(shape, u)
+    return base[:, None] + offsets, np.stack(weights, axis=1)
+
+
+def cell_weights(shape: tuple[int, ...], u: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """interpolation_weights() by cell: the cell, its corners' offsets and their weights.
+
+    Returns the flat index of each point's cell (its lowest corner), (n,), the corners'
+    offsets from it (2^d,) and the 2^d corners' weights, each (n,).
+    """
+    d = u.shape[1]
     strides = [int(np.prod(shape[j + 1:])) for j in range(d)]  # C order, as ravel()
-    base = i @ np.array(strides, dtype=np.int64)
-    index = np.empty((n, 2 ** d), dtype=np.int64)
-    weight = np.empty((n, 2 ** d))
-    for c, corner in enumerate(itertools.product((0, 1), repeat=d)):
-        index[:, c] = base + sum(s for s, up in zip(strides, corner) if up)
-        w = f[:, 0] if corner[0] else 1.0 - f[:, 0]
+    # One dimension at a time on contiguous columns: numpy is slow on a short trailing axis.
+    base, low, high = 0, [], []
+    for j, column in enumerate(np.ascontiguousarray(u.T)):
+        x = np.clip(column, 0.0, 1.0) * (shape[j] - 1)
+        i = np.minimum(x.astype(np.int64), shape[j] - 2)
+        f = x - i
+        base = base + i * strides[j]
+        low.append(1.0 - f)
+        high.append(f)
+    offsets, weights = [], []
+    for corner in itertools.product((0, 1), repeat=d):
+        offsets.append(sum(s for s, up in zip(strides, corner) if up))
+        w = high[0] if corner[0] else low[0]
         for j in range(1, d):
-            w = w * (f[:, j] if corner[j] else 1.0 - f[:, j])
-        weight[:, c] = w
-    return index, weight
+            w = w * (high[j] if corner[j] else low[j])
+        weights.append(w)
+    return base, np.array(offsets), weights
 
 
 def multilinear(table: np.ndarray, u: np.ndarray) -> np.ndarray:
     """Interpolate table (a regular grid over [0, 1]^d) at points u (n, d), clipped to the box."""
     index, weight = interpolation_weights(table.shape, u)
     return np.sum(table.ravel()[index] * weight, axis=1)
+
+
+def kd_tree(points: np.ndarray) -> cKDTree:
+    """A k-d tree of points for exact nearest-neighbour queries.
+
+    Split at the sliding midpoint rather than the median: the same neighbours, found about a
+    fifth faster on the planner's queries (a grid of nodes or a raster).
+    """
+    return cKDTree(points, balanced_tree=False)
 
 
 def local_linear_steps(u: np.ndarray, step: np.ndarray, nodes: np.ndarray, k: int,
@@ -143,24 +168,51 @@ def local_linear_steps(u: np.ndarray, step: np.ndarray, nodes: np.ndarray, k: in
     extrapolation. Returns the fitted steps (m, d) and the fit's residuals at the neighbours
     (m, k, d), nearest first, inflated by sqrt(k / (k - d - 1)) for the parameters fitted.
     """
-    k = min(k, len(u))
-    _, j = cKDTree(u).query(nodes, k=k)
-    j = j.reshape(len(nodes), k)
-    x, y = u[j], step[j]
+    k, d, m = min(k, len(u)), u.shape[1], len(nodes)
+    _, j = kd_tree(u).query(nodes, k=k)
+    # Laid out (d, k, m), the nodes last: numpy reduces over the neighbours far faster than
+    # over a short trailing axis, and the d x d normal equations are a few such sums.
+    xy = np.take(np.concatenate([u.T, step.T]), j.reshape(m, k).T, axis=1)
+    x, y = xy[:d], xy[d:]
     mean = y.mean(axis=1)
-    d = u.shape[1]
+    yc = y - mean[:, None]
     if k <= d + 1:
-        return mean, y - mean[:, None]
+        return mean.T, yc.transpose(2, 1, 0)
     centre = x.mean(axis=1)
-    xc, yc = x - centre[:, None], y - mean[:, None]
-    xt = xc.transpose(0, 2, 1)
-    a = xt @ xc
+    xc = x - centre[:, None]
+    a, b = np.empty((m, d, d)), np.empty((m, d, d))
+    for p in range(d):
+        for q in range(d):
+            if q >= p:
+                a[:, p, q] = a[:, q, p] = (xc[p] * xc[q]).sum(axis=0)
+            b[:, p, q] = (xc[p] * yc[q]).sum(axis=0)
     scale = np.trace(a, axis1=1, axis2=2) / d
     a += (ridge * scale + 1e-12)[:, None, None] * np.eye(d)
-    slope = np.linalg.solve(a, xt @ yc)
-    offset = np.clip(nodes, x.min(axis=1), x.max(axis=1)) - centre
-    residual = (yc - xc @ slope) * np.sqrt(k / (k - d - 1))
-    return mean + (offset[:, None, :] @ slope)[:, 0], residual
+    slope = solve_small(a, b)
+    offset = np.clip(nodes.T, x.min(axis=1), x.max(axis=1)) - centre
+    fitted, residual = mean.copy(), yc.copy()
+    for p in range(d):
+        for q in range(d):
+            fitted[q] += offset[p] * slope[:, p, q]
+            residual[q] -= xc[p] * slope[:, p, q]
+    residual *= np.sqrt(k / (k - d - 1))
+    return fitted.T, residual.transpose(2, 1, 0)
+
+
+def solve_small(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.linalg.solve(a, b) for a stack of small systems a (m, d, d), b (m, d, e).
+
+    For d = 2 by Cramer's rule, several times faster than LAPACK on tiny matrices.
+    """
+    if a.shape[1] != 2:
+        return np.linalg.solve(a, b)
+    a00, a01, a10, a11 = a[:, 0, 0], a[:, 0, 1], a[:, 1, 0], a[:, 1, 1]
+    det = a00 * a11 - a01 * a10
+    b0, b1 = b[:, 0], b[:, 1]
+    out = np.empty(b.shape)
+    out[:, 0] = (a11[:, None] * b0 - a01[:, None] * b1) / det[:, None]
+    out[:, 1] = (a00[:, None] * b1 - a10[:, None] * b0) / det[:, None]
+    return out
 
 
 class LandingMap:
@@ -174,17 +226,47 @@ class LandingMap:
     def __init__(self, landings: np.ndarray, rewards: np.ndarray, absorbing: np.ndarray,
                  shape: tuple[int, ...]) -> None:
         axes = [np.linspace(0.0, 1.0, p) for p in shape]
-        raster = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing='ij')], axis=1)
+        self.raster = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing='ij')], axis=1)
         # Real endings lie just outside the box when the robot left it: clip them onto it.
-        _, nearest = cKDTree(np.clip(landings, 0.0, 1.0)).query(raster)
+        self.landings = np.clip(landings, 0.0, 1.0)
+        self.rewards, self.absorbing = rewards, absorbing
+        _, nearest = kd_tree(self.landings).query(self.raster)
         self.shape = np.array(shape)
-        self.strides = np.array([int(np.prod(shape[j + 1:])) for j in range(len(shape))])
-        self.reward, self.end = rewards[nearest], absorbing[nearest]
+        self.strides = [float(np.prod(shape[j + 1:])) for j in range(len(shape))]
+        self.look_up(nearest)
+
+    def look_up(self, nearest: np.ndarray) -> None:
+        """Judge each raster point by the landing nearest[point]."""
+        self.nearest = nearest
+        self.reward, self.end = self.rewards[nearest], self.absorbing[nearest]
+
+    def resample(self, rows: np.ndarray) -> LandingMap:
+        """The map of the landings rows selects (with repetition), from this one.
+
+        It equals LandingMap(landings[rows], rewards[rows], absorbing[rows], shape): a raster
+        point whose nearest landing is selected keeps it, only the others are looked up again,
+        among the selected landings (a resample leaves out about a third of them).
+        """
+        chosen = np.zeros(len(self.landings), dtype=bool)
+        chosen[rows] = True
+        kept = np.flatnonzero(chosen)
+        nearest = self.nearest.copy()
+        lost = np.flatnonzero(~chosen[nearest])
+        if lost.size:
+            _, j = kd_tree(self.landings[kept]).query(self.raster[lost])
+            nearest[lost] = kept[j]
+        out = copy.copy(self)
+        out.look_up(nearest)
+        return out
 
     def __call__(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(reward, terminated) of the nearest real landing to each point (n, d), in the box."""
-        i = np.rint(np.clip(points, 0.0, 1.0) * (self.shape - 1)).astype(np.int64)
-        flat = i @ self.strides
+        # The flat index summed in floating point (exact: integers far below 2^53), a column
+        # at a time: numpy is slow on a short trailing axis.
+        flat = np.zeros(len(points))
+        for j, (size, stride) in enumerate(zip(self.shape.tolist(), self.strides)):
+            flat += np.rint(np.clip(points[:, j], 0.0, 1.0) * (size - 1)) * stride
+        flat = flat.astype(np.int64)
         return self.reward[flat], self.end[flat]
 
 
@@ -237,7 +319,7 @@ class ModelLspiPlus(Agent):
         if self.samples.n and due:
             self.plan()
 
-    def model(self, rows: np.ndarray | None = None
+    def model(self, rows: np.ndarray | None = None, landings: LandingMap | None = None
               ) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
         """Per action: predicted next states (scaled), rewards and terminations of every node.
 
@@ -247,15 +329,17 @@ class ModelLspiPlus(Agent):
         the nearest `noise_samples` neighbours (the actuation noise as observed; 0: the fitted
         step alone). The outcome is where the reward function says the step first ends the
         trial or, without it, that of the real landing nearest to where the step first comes
-        near a real ending (landing_outcomes).
+        near a real ending (landing_outcomes); landings is landing_map(), when already made.
         """
         s = self.samples
         c = self.config
-        rows = np.arange(s.n) if rows is None else rows
-        u, u_next = self.scale(s.view('s')[rows]), self.scale(s.view('s_next')[rows])
-        a, absorbing, r = s.view('a')[rows], s.view('absorbing')[rows], s.view('r')[rows]
+        select = np.arange(s.n) if rows is None else rows
+        u, u_next = self.scale(s.view('s')[select]), self.scale(s.view('s_next')[select])
+        a, absorbing = s.view('a')[select], s.view('absorbing')[select]
         known = self.reward_model is not None
-        landings = None if known else LandingMap(u_next, r, absorbing, c.outcome_raster)
+        if not known:
+            landings = self.landing_map() if landings is None else landings
+            landings = landings if rows is None else landings.resample(rows)
         nexts, rewards, ends = [], [], []
         for action in range(self.n_actions):
             # Displacements of full steps: a transition cut short by the end of the trial
@@ -290,7 +374,7 @@ class ModelLspiPlus(Agent):
         if c.dynamics == 'local_linear':
             return local_linear_steps(u, step, self.nodes, c.neighbours, c.linear_ridge)
         k = min(c.neighbours, len(u))
-        _, j = cKDTree(u).query(self.nodes, k=k)
+        _, j = kd_tree(u).query(self.nodes, k=k)
         near = step[j.reshape(len(self.nodes), k)]
         mean = near.mean(axis=1)
         return mean, near - mean[:, None]
@@ -305,24 +389,11 @@ class ModelLspiPlus(Agent):
         have ended. (A step that ends in a non-terminal state is taken not to have crossed a
         terminal region on the way, true of the dock's goal and bounds.)
         """
-        m = self.config.event_substeps
         n, k, d = step.shape
-        points = self.nodes[:, None, :] + step
-        flat = points.reshape(-1, d)
-        reward, terminated = self.judge(flat)
-        hit = np.flatnonzero(terminated)
-        if hit.size and m > 1:
-            t = np.arange(1, m + 1) / m
-            start = np.repeat(self.nodes, k, axis=0)[hit]
-            walk = start[:, None, :] + t[None, :, None] * (flat[hit] - start)[:, None, :]
-            r_walk, end_walk = self.judge(walk.reshape(-1, d))
-            r_walk, end_walk = r_walk.reshape(-1, m), end_walk.reshape(-1, m)
-            first = end_walk.argmax(axis=1)
-            rows = np.arange(hit.size)
-            flat = flat.copy()
-            flat[hit] = walk[rows, first]
-            reward[hit] = r_walk[rows, first]
-        return flat.reshape(n, k, d), reward.reshape(n, k), terminated.reshape(n, k)
+        points = (self.nodes[:, None, :] + step).reshape(-1, d)
+        reward, terminated = self.judge(points)
+        self.walk_to_first_end(points, reward, terminated, k, self.judge)
+        return points.reshape(n, k, d), reward.reshape(n, k), terminated.reshape(n, k)
 
     def landing_outcomes(self, step: np.ndarray, landings: 'LandingMap'
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -333,24 +404,51 @@ class ModelLspiPlus(Agent):
         whose end is judged terminal is walked at event_substeps points and judged at the
         first one judged terminal, as events() does with the reward function.
         """
-        m = self.config.event_substeps
         n, k, d = step.shape
         points = (self.nodes[:, None, :] + step).reshape(-1, d)
         reward, end = landings(points)
-        hit = np.flatnonzero(end)
-        if hit.size and m > 1:
-            t = np.arange(1, m + 1) / m
-            start = np.repeat(self.nodes, k, axis=0)[hit]
-            walk = start[:, None, :] + t[None, :, None] * (points[hit] - start)[:, None, :]
-            r_walk, end_walk = landings(walk.reshape(-1, d))
-            r_walk, end_walk = r_walk.reshape(-1, m), end_walk.reshape(-1, m)
-            first = end_walk.argmax(axis=1)
-            rows = np.arange(hit.size)
-            points = points.copy()
-            points[hit] = walk[rows, first]
-            reward = reward.copy()
-            reward[hit] = r_walk[rows, first]
+        self.walk_to_first_end(points, reward, end, k, landings)
         return points.reshape(n, k, d), reward.reshape(n, k), end.reshape(n, k)
+
+    def walk_to_first_end(self, points: np.ndarray, reward: np.ndarray, end: np.ndarray,
+                          k: int, judge: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+                          ) -> None:
+        """Move each terminal landing to where its step first ends the trial, in place.
+
+        points (nodes * k, d) are the landings of k steps per node, reward and end their
+        judgement. A step whose landing is terminal is sampled at t = 1/m, 2/m, ..., 1 of the
+        way (m = event_substeps) and judged at its first terminal sample; should none be
+        (rounding at t = 1), at its first. As most steps end early, the samples are judged in
+        blocks of t (1, 2-3, 4-7, ...), each only for the steps still walking.
+        """
+        m = self.config.event_substeps
+        hit = np.flatnonzero(end)
+        if not hit.size or m <= 1:
+            return
+        d = points.shape[1]
+        # Laid out (dimension, step) and (sample, step): long inner loops for numpy.
+        start = np.ascontiguousarray(self.nodes[hit // k].T)
+        delta = points[hit].T - start
+        walking = np.arange(hit.size)
+        low = 1
+        while low <= m:
+            t = np.arange(low, min(2 * low, m + 1)) / m
+            sample = np.empty((t.size, walking.size, d))
+            for j in range(d):
+                sample[:, :, j] = start[j, walking] + t[:, None] * delta[j, walking]
+            r, ended = judge(sample.reshape(-1, d))
+            r, ended = r.reshape(t.size, walking.size), ended.reshape(t.size, walking.size)
+            if low == 1:
+                first, first_reward = sample[0], r[0]
+            found = np.flatnonzero(ended.any(axis=0))
+            at = ended[:, found].argmax(axis=0)
+            done = hit[walking[found]]
+            points[done], reward[done] = sample[at, found], r[at, found]
+            walking = np.delete(walking, found)
+            if not walking.size:
+                return
+            low *= 2
+        points[hit[walking]], reward[hit[walking]] = first[walking], first_reward[walking]
 
     def judge(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The reward function at scaled points (n, d): (reward, terminated) as arrays."""
@@ -359,15 +457,22 @@ class ModelLspiPlus(Agent):
         return (np.array(reward, dtype=float).reshape(len(points)),
                 np.array(terminated, dtype=bool).reshape(len(points)))
 
+    def landing_map(self) -> LandingMap:
+        """The LandingMap of every transition's landing (scaled)."""
+        s = self.samples
+        return LandingMap(self.scale(s.view('s_next')), s.view('r'), s.view('absorbing'),
+                          self.config.outcome_raster)
+
     def plan(self) -> None:
         """Solve the model of all transitions for greedy(); a resample's for act()."""
-        self.v, self.q = self.solve(self.model(), self.v)
+        landings = None if self.reward_model is not None else self.landing_map()
+        self.v, self.q = self.solve(self.model(landings=landings), self.v)
         bootstrap = self.config.bootstrap
         if bootstrap is None:
             bootstrap = self.reward_model is None
         if bootstrap:
             rows = self.rng.integers(0, self.samples.n, self.samples.n)
-            self.v_act, self.q_act = self.solve(self.model(rows), self.v_act)
+            self.v_act, self.q_act = self.solve(self.model(rows, landings), self.v_act)
         else:
             self.v_act, self.q_act = self.v, self.q
 
@@ -396,31 +501,47 @@ class ModelLspiPlus(Agent):
         """Value iteration on a model from values v (Gordon's averager): (V, Q)."""
         c = self.config
         nexts, rewards, ends = model
+        n, d = self.nodes.shape
         # The landings stay put during the sweeps: their interpolation weights are computed
-        # once, with the discount and the termination folded in.
-        n = len(self.nodes)
-        backup, mean_reward = [], []
+        # once, with the discount and the termination folded in, as one matrix whose rows are
+        # (action, node), so that a sweep is one sparse product.
+        data, indices, lengths, reward = [], [], [], []
         for a in range(self.n_actions):
             k = nexts[a].shape[1]
-            index, weight = interpolation_weights(c.grid_points,
-                                                  nexts[a].reshape(-1, self.low.size))
-            weight = (c.gamma / k) * weight * ~ends[a].reshape(-1)[:, None]
-            indptr = np.arange(0, index.size + 1, k * index.shape[1])
-            matrix = sparse.csr_matrix((weight.ravel(), index.ravel(), indptr), (n, n))
-            matrix.sum_duplicates()  # successors close together share grid corners
-            backup.append(matrix)
-            mean_reward.append(rewards[a].mean(axis=1))
-        rewards = mean_reward
+            base, offsets, weights = cell_weights(c.grid_points, nexts[a].reshape(-1, d))
+            keep = (c.gamma / k) * ~ends[a].reshape(-1)
+            # A node's successors in one cell share its corners: summed per cell (its
+            # successors sorted by cell) they make a few entries per row, where summing all
+            # duplicates of the sparse matrix would sort every row's entries.
+            order = (np.argsort(base.reshape(n, k), axis=1, kind='stable')
+                     + np.arange(0, n * k, k)[:, None]).ravel()
+            cells = base[order]
+            first = np.ones(n * k, dtype=bool)
+            first[1:] = cells[1:] != cells[:-1]
+            first[::k] = True
+            starts = np.flatnonzero(first)
+            keep = keep[order]
+            data.append(np.stack([np.add.reduceat(w[order] * keep, starts) for w in weights],
+                                 axis=1).ravel())
+            indices.append((cells[starts][:, None] + offsets).ravel())
+            lengths.append(np.bincount(starts // k, minlength=n) * len(offsets))
+            reward.append(rewards[a].mean(axis=1))
+        indptr = np.concatenate([[0], np.cumsum(np.concatenate(lengths))])
+        backup = sparse.csr_matrix((np.concatenate(data), np.concatenate(indices), indptr),
+                                   (self.n_actions * n, n))
+        reward = np.concatenate(reward)
         self.sweeps = 0
         for _ in range(c.max_sweeps):
             self.sweeps += 1
-            q = np.stack([rewards[a] + backup[a] @ v for a in range(self.n_actions)], axis=1)
-            v_new = q.max(axis=1)
+            q = reward + backup @ v
+            # The actions' rows are contiguous blocks: a maximum over them, not over a short
+            # trailing axis.
+            v_new = q.reshape(self.n_actions, n).max(axis=0)
             done = np.abs(v_new - v).max() < c.tol
             v = v_new
             if done:
                 break
-        return v, q
+        return v, q.reshape(self.n_actions, n).T.copy()
 
     def state_arrays(self) -> dict[str, np.ndarray]:
         return {'v': self.v, 'q': self.q, 'v_act': self.v_act, 'q_act': self.q_act,
