@@ -13,10 +13,24 @@ import os
 import pathlib
 import sys
 import time
+from xml.etree import ElementTree
 
 from dock_sim.bringup import (BringupError, exit_on_sigterm, launch_file, start_launch,
                               stop_all)
 from dock_sim.launch_xml import load_launch
+
+
+def show_args(path: pathlib.Path, names: tuple[str, ...]) -> str:
+    """The arguments as `ros2 launch --show-args` lists them: name, description, default."""
+    declared = {e.get('name'): e for e in ElementTree.parse(path).getroot() if e.tag == 'arg'}
+    lines = ["Arguments (pass arguments as '<name>:=<value>'):", '']
+    for name in names:
+        arg = declared[name]
+        lines += [f"    '{name}':", f"        {arg.get('description', 'no description given')}"]
+        default = arg.get('default')
+        lines += [f"        (default: '{default}')" if default is not None else
+                  '        (required)', '']
+    return '\n'.join(lines).rstrip()
 
 
 def main() -> int:
@@ -37,7 +51,7 @@ def main() -> int:
     try:
         path = launch_file(args.file)
         if args.show_args:
-            print('\n'.join(load_launch(path, given).arguments))
+            print(show_args(path, load_launch(path, given).arguments))
             return 0
         processes, skipped = start_launch(path, given, dict(os.environ), args.log_dir)
     except BringupError as exc:
