@@ -24,7 +24,7 @@ from geometry_msgs.msg import Twist, Vector3
 from nav_msgs.msg import Odometry
 
 from benchlib import table, write
-from dock_sim.bringup import exit_on_sigterm, graph_env, next_domain_id, NodeSpec, start_nodes
+from dock_sim.bringup import exit_on_signals, graph_env, next_domain_id, NodeSpec, start_nodes
 from dock_sim.bringup import stop_all
 from dock_sim.ros_probe import Probe
 from dock_sim.virtual_roomba import SAFE, VirtualRoomba
@@ -44,7 +44,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--bumps', type=int, default=20)
     args = parser.parse_args()
-    exit_on_sigterm()
+    exit_on_signals()
     domain = next_domain_id()
     logs = pathlib.Path(tempfile.mkdtemp(prefix='bench_driver_'))
     with VirtualRoomba(logs / 'rfcomm0', wall_x_m=0.0) as robot:

@@ -21,7 +21,7 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
 from benchlib import table, write
-from dock_sim.bringup import (exit_on_sigterm, graph_env, next_domain_id, NodeSpec, start_nodes,
+from dock_sim.bringup import (exit_on_signals, graph_env, next_domain_id, NodeSpec, start_nodes,
                               stop_all)
 from dock_sim.ros_probe import Probe
 
@@ -30,7 +30,7 @@ DURATION_S = 40.0
 
 def main() -> int:
     argparse.ArgumentParser(description=__doc__.split('\n\n')[0]).parse_args()  # --help
-    exit_on_sigterm()
+    exit_on_signals()
     domain = next_domain_id()
     env = graph_env(domain)
     logs = pathlib.Path(tempfile.mkdtemp(prefix='bench_latency_'))

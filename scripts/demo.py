@@ -315,14 +315,14 @@ def main(argv: list[str] | None = None) -> int:
     from dock_interfaces.msg import DockObservation, TrialEvent
     from dock_ros.qos import SENSOR_SUB_QOS, TRIAL_QOS
     import yaml
-    from dock_sim.bringup import (exit_on_sigterm, graph_env, launch_file, next_domain_id,
+    from dock_sim.bringup import (exit_on_signals, graph_env, launch_file, next_domain_id,
                                   NodeSpec, start_launch, start_nodes, stop_all)
     from dock_sim.ros_probe import Probe
     from dock_task.task import Control
     from geometry_msgs.msg import Twist
     from sensor_msgs.msg import Image
 
-    exit_on_sigterm()
+    exit_on_signals()
     domain, why = domain_id(dict(os.environ), next_domain_id())
     out = new_run_folder(args.out, args.algorithm, args.seed)
     env = graph_env(domain)

@@ -15,7 +15,7 @@ import sys
 import time
 from xml.etree import ElementTree
 
-from dock_sim.bringup import (BringupError, exit_on_sigterm, launch_file, start_launch,
+from dock_sim.bringup import (BringupError, exit_on_signals, launch_file, start_launch,
                               stop_all)
 from dock_sim.launch_xml import load_launch
 
@@ -43,7 +43,7 @@ def main() -> int:
     parser.add_argument('--show-args', action='store_true',
                         help="list the launch file's arguments and exit")
     args = parser.parse_args()
-    exit_on_sigterm()
+    exit_on_signals()
     try:
         given = dict(a.split(':=', 1) for a in args.arguments)
     except ValueError:

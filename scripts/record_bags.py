@@ -19,7 +19,7 @@ from dock_ros.qos import TRIAL_QOS
 from geometry_msgs.msg import Twist
 from rclpy.node import Node
 
-from dock_sim.bringup import (exit_on_sigterm, graph_env, next_domain_id, NodeSpec, start_nodes,
+from dock_sim.bringup import (exit_on_signals, graph_env, next_domain_id, NodeSpec, start_nodes,
                               stop_all)
 from dock_sim.ros_probe import Probe
 
@@ -122,7 +122,7 @@ def main() -> int:
     parser.add_argument('--out', type=pathlib.Path, default=pathlib.Path('bags'))
     parser.add_argument('--logs', type=pathlib.Path, default=pathlib.Path('results/bags'))
     args = parser.parse_args()
-    exit_on_sigterm()
+    exit_on_signals()
     args.logs.mkdir(parents=True, exist_ok=True)
     record('docking_trial', args.out, seed=5, log_dir=args.logs)
     record('square_lost', args.out, seed=6, log_dir=args.logs)

@@ -48,7 +48,7 @@ from dock_ros.qos import TRIAL_QOS
 from geometry_msgs.msg import Twist
 from sensor_msgs.msg import Image
 
-from dock_sim.bringup import (exit_on_sigterm, graph_env, launch_file, next_domain_id, Process,
+from dock_sim.bringup import (exit_on_signals, graph_env, launch_file, next_domain_id, Process,
                               start_launch, stop_all)
 from dock_sim.launch_xml import find_package_share
 from dock_sim.ros_probe import Probe
@@ -500,7 +500,7 @@ def main() -> int:
         write_table(json.loads(args.table.read_text(encoding='utf-8')),
                     ROOT / 'docs' / 'reliability.md')
         return 0
-    exit_on_sigterm()
+    exit_on_signals()
     # The probes publish images as the graph's nodes do: whole, in shared memory.
     os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(
         find_package_share('dock_bringup') / 'config' / 'fastdds.xml')

@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import os
 import pathlib
+import signal
 import subprocess
 import sys
 from xml.etree import ElementTree
 
 import pytest
 from dock_sim.bringup import launch_file
+
+from graph_harness import Graph
 
 SCRIPT = pathlib.Path(__file__).resolve().parents[1] / 'scripts' / 'launch.py'
 
@@ -40,3 +44,24 @@ def test_an_unknown_argument_is_refused_naming_the_known_ones() -> None:
     done = launch('sim.launch.xml', 'real_time_factr:=3.0')
     assert done.returncode == 2
     assert 'real_time_factr' in done.stderr and 'real_time_factor' in done.stderr, done.stderr
+
+
+def test_sigint_stops_the_graph_also_when_started_in_the_background_of_a_script(
+        graph: Graph) -> None:
+    """`launch.py ... &` in a script inherits SIGINT ignored; `kill -INT` still stops it all."""
+    process = subprocess.Popen(
+        [sys.executable, str(SCRIPT), 'sim.launch.xml', 'real_time_factor:=3.0',
+         '--log-dir', str(graph.log_dir)], env=graph.env, stdout=subprocess.PIPE, text=True,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        graph.wait_for_topics(['/dock/trial', '/dock/observation', '/cmd_vel'], 60.0)
+        process.send_signal(signal.SIGINT)
+        assert process.wait(30.0) == 0, process.stdout.read()
+        graph.spin_until(lambda: not any(graph.node.count_publishers(t)
+                                         for t in ('/dock/observation', '/cmd_vel')),
+                         30.0, 'the nodes gone')
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()

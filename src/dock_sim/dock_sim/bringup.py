@@ -22,7 +22,7 @@ import yaml
 
 from dock_sim.launch_xml import find_package_share, LaunchError, load_launch
 
-__all__ = ['BringupError', 'NodeSpec', 'Process', 'executable', 'exit_on_sigterm', 'graph_env',
+__all__ = ['BringupError', 'NodeSpec', 'Process', 'executable', 'exit_on_signals', 'graph_env',
            'launch_file', 'next_domain_id', 'ros_args', 'start_launch', 'start_nodes',
            'stop_all']
 
@@ -42,17 +42,20 @@ class BringupError(RuntimeError):
     """An executable could not be found or started; the message says what to do."""
 
 
-def exit_on_sigterm() -> None:
-    """Turn SIGTERM into SystemExit, so a bring-up's `finally` stops what it started.
+def exit_on_signals() -> None:
+    """Turn SIGTERM into SystemExit and SIGINT into KeyboardInterrupt, always.
 
-    Started nodes run in sessions of their own (so a Ctrl-C reaches each the way a user's
-    would); without this, a bring-up killed by `timeout` or a supervisor would leave them
-    running.
+    So a bring-up's `finally` stops what it started. Started nodes run in sessions of their
+    own (so a Ctrl-C reaches each the way a user's would); without this, a bring-up killed by
+    `timeout` or a supervisor would leave them running. A command started with `&` from a
+    script inherits SIGINT ignored (POSIX shells do that without job control), and Python then
+    leaves it ignored: `kill -INT` would not stop it, so its handler is set here too.
     """
     def _exit(signum: int, frame: object) -> None:
         raise SystemExit(128 + signum)
 
     signal.signal(signal.SIGTERM, _exit)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def next_domain_id() -> int:
