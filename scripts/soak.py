@@ -154,7 +154,13 @@ class SerialRelay:
 
 
 TELEPORT_S = 1.0
-"""After a trial end, the simulator puts the robot at a new start: no motion is judged so long."""
+"""After a trial end, the simulator puts the robot at a new start: no motion is judged so long,
+nor for as long before the end's arrival here (a restarted learner's end can reach the
+simulator, which moves the robot, before this probe has discovered that learner)."""
+
+MAX_SPEED_M_S = 0.5
+"""The Roomba's top wheel speed (the Open Interface's 500 mm/s): a pose whose distance to the
+square changed faster than this since the previous one was put there, not driven."""
 
 SIM_START_S = 3.0
 """After a simulator restart, its first pose and the resets it makes for the trial ends it
@@ -181,10 +187,11 @@ class Watch:
     judge_from_s: float = -math.inf
     sim_restarted_s: float | None = None
     """When the simulator was restarted: a pose received later is the new one's first."""
-    longest_uncommanded_s: float = 0.0
-    longest_uncommanded_at_s: float | None = None
-    longest_after_stop_s: float = 0.0
-    longest_after_stop_at_s: float | None = None
+    motions: list[tuple[float, float, float]] = dataclasses.field(default_factory=list)
+    """(received, since the newest cmd_vel, since the newest moving cmd_vel) of each pose that
+    moved with no command, or only stops, since the previous pose."""
+    trial_ends: list[float] = dataclasses.field(default_factory=list)
+    """When each trial end arrived here."""
     longest_cmd_gap_s: float = 0.0
     longest_truth_gap_s: float = 0.0
     learning_transitions: set = dataclasses.field(default_factory=set)
@@ -200,7 +207,7 @@ class Watch:
 
     def on_truth(self, msg: DockObservation, info: dict) -> None:
         now = _received_s(info)
-        self.truth_stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         if self.sim_restarted_s is not None and now > self.sim_restarted_s:
             # Poses of the killed simulator still queued came before; this is a new start.
             self.sim_restarted_s, self.last_truth = None, None
@@ -209,17 +216,32 @@ class Watch:
             self.longest_truth_gap_s = max(self.longest_truth_gap_s, now - self.last_truth[0])
         if self.last_truth is not None and now >= self.judge_from_s:
             t0, alpha0, distance0 = self.last_truth
-            if abs(msg.distance - distance0) > 2e-4 or abs(msg.alpha - alpha0) > 2e-4:
-                # Moved since t0 with no command at all since then: measured from the newest.
-                if self.last_cmd_s < t0 and now - self.last_cmd_s > self.longest_uncommanded_s:
-                    self.longest_uncommanded_s = now - self.last_cmd_s
-                    self.longest_uncommanded_at_s = now - self.start_s
-                # Moved since t0 though every command since then said stop.
-                if (self.last_moving_cmd_s < t0
-                        and now - self.last_moving_cmd_s > self.longest_after_stop_s):
-                    self.longest_after_stop_s = now - self.last_moving_cmd_s
-                    self.longest_after_stop_at_s = now - self.start_s
+            moved = abs(msg.distance - distance0) > 2e-4 or abs(msg.alpha - alpha0) > 2e-4
+            # The pose's own stamps (sim time) say how long the robot had to get there.
+            put_there = abs(msg.distance - distance0) > MAX_SPEED_M_S * max(
+                stamp_ns - self.truth_stamp_ns, 0) * 1e-9 + 0.02
+            # Moved since t0 with no command, or only stops, since then: measured from the
+            # newest command, or the newest moving one.
+            if moved and not put_there and self.last_moving_cmd_s < t0:
+                self.motions.append((now, now - self.last_cmd_s if self.last_cmd_s < t0
+                                     else 0.0, now - self.last_moving_cmd_s))
+        self.truth_stamp_ns = stamp_ns
         self.last_truth = (now, msg.alpha, msg.distance)
+
+    def judged(self) -> list[tuple[float, float, float]]:
+        """The motions not within TELEPORT_S before a trial end's arrival."""
+        return [m for m in self.motions
+                if not any(0.0 <= end - m[0] <= TELEPORT_S for end in self.trial_ends)]
+
+    def longest(self, column: int) -> tuple[float, float | None]:
+        """The longest judged motion since the newest command (1) or moving command (2).
+
+        Returns it and when it was, in seconds from the start (None: no motion).
+        """
+        motion = max(self.judged(), key=lambda m: m[column], default=None)
+        if motion is None or motion[column] == 0.0:
+            return 0.0, None
+        return motion[column], motion[0] - self.start_s
 
     def on_transition(self, msg: Transition) -> None:
         if msg.learning:
@@ -228,6 +250,7 @@ class Watch:
     def on_trial(self, msg: TrialEvent, info: dict) -> None:
         if msg.outcome != TrialEvent.OUTCOME_STARTED:
             self.judge_from_s = max(self.judge_from_s, _received_s(info) + TELEPORT_S)
+            self.trial_ends.append(_received_s(info))
             if msg.learning:
                 self.ended_learning_trials.add(msg.trial)
 
@@ -557,10 +580,11 @@ def main() -> int:
             'learning_trials': len(watch.ended_learning_trials),
             'transitions_acted_on': len(acted), 'samples_journaled': len(journaled),
             'samples_lost': len(acted - journaled), **held,
-            'longest_uncommanded_motion_s': round(watch.longest_uncommanded_s, 3),
-            'longest_uncommanded_motion_at_s': watch.longest_uncommanded_at_s,
-            'longest_motion_after_stop_s': round(watch.longest_after_stop_s, 3),
-            'longest_motion_after_stop_at_s': watch.longest_after_stop_at_s,
+            'longest_uncommanded_motion_s': round(watch.longest(1)[0], 3),
+            'longest_uncommanded_motion_at_s': watch.longest(1)[1],
+            'longest_motion_after_stop_s': round(watch.longest(2)[0], 3),
+            'longest_motion_after_stop_at_s': watch.longest(2)[1],
+            'teleports_excused': len(watch.motions) - len(watch.judged()),
             'longest_cmd_vel_gap_s': round(watch.longest_cmd_gap_s, 3),
             'longest_ground_truth_gap_s': round(watch.longest_truth_gap_s, 3),
             'restarts': session.restarts, 'restarts_survived': session.survived,
