@@ -46,6 +46,7 @@ import yaml
 from dock_interfaces.msg import DockObservation, Transition, TrialEvent
 from dock_ros.qos import TRIAL_QOS
 from geometry_msgs.msg import Twist
+from rclpy.event_handler import SubscriptionEventCallbacks
 from sensor_msgs.msg import Image
 
 from dock_sim.bringup import (exit_on_signals, graph_env, launch_file, next_domain_id, Process,
@@ -154,13 +155,7 @@ class SerialRelay:
 
 
 TELEPORT_S = 1.0
-"""After a trial end, the simulator puts the robot at a new start: no motion is judged so long,
-nor for as long before the end's arrival here (a restarted learner's end can reach the
-simulator, which moves the robot, before this probe has discovered that learner)."""
-
-MAX_SPEED_M_S = 0.5
-"""The Roomba's top wheel speed (the Open Interface's 500 mm/s): a pose whose distance to the
-square changed faster than this since the previous one was put there, not driven."""
+"""After a trial end, the simulator puts the robot at a new start: no motion is judged so long."""
 
 SIM_START_S = 3.0
 """After a simulator restart, its first pose and the resets it makes for the trial ends it
@@ -190,8 +185,11 @@ class Watch:
     motions: list[tuple[float, float, float]] = dataclasses.field(default_factory=list)
     """(received, since the newest cmd_vel, since the newest moving cmd_vel) of each pose that
     moved with no command, or only stops, since the previous pose."""
-    trial_ends: list[float] = dataclasses.field(default_factory=list)
-    """When each trial end arrived here."""
+    cmd_matches: int = 0
+    """cmd_vel publishers this probe has matched so far (the subscription's total count)."""
+    cmd_unseen_until: int | None = None
+    """After a learner restart: cmd_matches that mean the new learner is matched. Until then its
+    commands reach the driver but not this probe, so no pose is judged."""
     longest_cmd_gap_s: float = 0.0
     longest_truth_gap_s: float = 0.0
     learning_transitions: set = dataclasses.field(default_factory=set)
@@ -214,31 +212,33 @@ class Watch:
             self.judge_from_s = max(self.judge_from_s, now + SIM_START_S)
         if self.last_truth is not None:
             self.longest_truth_gap_s = max(self.longest_truth_gap_s, now - self.last_truth[0])
-        if self.last_truth is not None and now >= self.judge_from_s:
+        if self.cmd_unseen_until is not None and self.cmd_matches >= self.cmd_unseen_until:
+            self.cmd_unseen_until = None
+        if (self.last_truth is not None and now >= self.judge_from_s
+                and self.cmd_unseen_until is None):
             t0, alpha0, distance0 = self.last_truth
             moved = abs(msg.distance - distance0) > 2e-4 or abs(msg.alpha - alpha0) > 2e-4
-            # The pose's own stamps (sim time) say how long the robot had to get there.
-            put_there = abs(msg.distance - distance0) > MAX_SPEED_M_S * max(
-                stamp_ns - self.truth_stamp_ns, 0) * 1e-9 + 0.02
             # Moved since t0 with no command, or only stops, since then: measured from the
             # newest command, or the newest moving one.
-            if moved and not put_there and self.last_moving_cmd_s < t0:
+            if moved and self.last_moving_cmd_s < t0:
                 self.motions.append((now, now - self.last_cmd_s if self.last_cmd_s < t0
                                      else 0.0, now - self.last_moving_cmd_s))
         self.truth_stamp_ns = stamp_ns
         self.last_truth = (now, msg.alpha, msg.distance)
 
-    def judged(self) -> list[tuple[float, float, float]]:
-        """The motions not within TELEPORT_S before a trial end's arrival."""
-        return [m for m in self.motions
-                if not any(0.0 <= end - m[0] <= TELEPORT_S for end in self.trial_ends)]
+    def on_cmd_matched(self, status: Any) -> None:
+        self.cmd_matches = status.total_count
+
+    def learner_restarted(self) -> None:
+        """A new learner starts: its commands are unseen here until it is matched."""
+        self.cmd_unseen_until = self.cmd_matches + 1
 
     def longest(self, column: int) -> tuple[float, float | None]:
         """The longest judged motion since the newest command (1) or moving command (2).
 
         Returns it and when it was, in seconds from the start (None: no motion).
         """
-        motion = max(self.judged(), key=lambda m: m[column], default=None)
+        motion = max(self.motions, key=lambda m: m[column], default=None)
         if motion is None or motion[column] == 0.0:
             return 0.0, None
         return motion[column], motion[0] - self.start_s
@@ -250,7 +250,6 @@ class Watch:
     def on_trial(self, msg: TrialEvent, info: dict) -> None:
         if msg.outcome != TrialEvent.OUTCOME_STARTED:
             self.judge_from_s = max(self.judge_from_s, _received_s(info) + TELEPORT_S)
-            self.trial_ends.append(_received_s(info))
             if msg.learning:
                 self.ended_learning_trials.add(msg.trial)
 
@@ -284,7 +283,9 @@ class Session:
         self.probe = Probe(self.domain, f'soak_{name}')
         self.watch = Watch()
         node = self.probe.node
-        node.create_subscription(Twist, 'cmd_vel', self.watch.on_cmd, 100)
+        node.create_subscription(Twist, 'cmd_vel', self.watch.on_cmd, 100,
+                                 event_callbacks=SubscriptionEventCallbacks(
+                                     matched=self.watch.on_cmd_matched))
         node.create_subscription(DockObservation, 'sim/ground_truth', self.watch.on_truth, 100)
         node.create_subscription(Transition, 'dock/transition', self.watch.on_transition, 1000)
         node.create_subscription(TrialEvent, 'dock/trial', self.watch.on_trial, TRIAL_QOS)
@@ -311,6 +312,8 @@ class Session:
         if name == 'sim':
             self.robot_link.unlink(missing_ok=True)
             self.watch.sim_restarted_s = time.time()
+        if name == 'learner':
+            self.watch.learner_restarted()
         self.restarts += 1
         self._restarted.add(name)
         log = self.out / f'{name}-{self.restarts}.log'
@@ -584,7 +587,6 @@ def main() -> int:
             'longest_uncommanded_motion_at_s': watch.longest(1)[1],
             'longest_motion_after_stop_s': round(watch.longest(2)[0], 3),
             'longest_motion_after_stop_at_s': watch.longest(2)[1],
-            'teleports_excused': len(watch.motions) - len(watch.judged()),
             'longest_cmd_vel_gap_s': round(watch.longest_cmd_gap_s, 3),
             'longest_ground_truth_gap_s': round(watch.longest_truth_gap_s, 3),
             'restarts': session.restarts, 'restarts_survived': session.survived,

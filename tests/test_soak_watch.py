@@ -1,8 +1,8 @@
 """The soak's judge of uncommanded motion (scripts/soak.py's Watch), on made-up message streams.
 
-A pose that moved with no command since the previous one counts from the newest command; a
-teleport by the simulator (a new start after a trial end) does not count, whether its trial
-end reached the probe before the pose or just after it, or the jump was too far to drive.
+A pose that moved with no command since the previous one counts from the newest command; while
+a restarted learner is not yet matched by the probe, its commands reach the driver unseen here,
+so no pose is judged until the match.
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from __future__ import annotations
 import importlib.util
 import pathlib
 import sys
+import types
 
 from dock_interfaces.msg import DockObservation, TrialEvent
 from geometry_msgs.msg import Twist
@@ -59,22 +60,20 @@ def test_motion_after_the_last_command_counts_from_it() -> None:
     assert abs(longest - 0.8) < 1e-6 and abs(at - 10.7) < 1e-6
 
 
-def test_a_teleport_whose_trial_end_arrives_just_after_it_is_not_motion() -> None:
+def matched(watch, total: int) -> None:
+    """The probe's cmd_vel subscription has matched `total` publishers so far."""
+    watch.on_cmd_matched(types.SimpleNamespace(total_count=total))
+
+
+def test_motion_while_a_restarted_learner_is_unmatched_is_not_judged() -> None:
     watch = soak.Watch(start_s=0.0)
+    matched(watch, 1)
     driving_then_silence(watch, until=10.3)
-    # The robot stands still until the simulator puts it at a new start 0.01 m nearer at 19 s
-    # (a driveable step), whose trial end reaches the probe 0.4 s later.
-    for i in range(104, 190):
-        pose(watch, i * 0.1, 2.0 - 0.01 * 103)
-    pose(watch, 19.0, 2.0 - 0.01 * 104)
-    assert abs(watch.longest(1)[0] - 9.1) < 1e-6, 'judged until its trial end arrives'
-    trial_end(watch, 19.4)
-    assert abs(watch.longest(1)[0] - 0.4) < 1e-6
-
-
-def test_a_jump_no_wheel_can_drive_is_not_motion() -> None:
-    watch = soak.Watch(start_s=0.0)
-    driving_then_silence(watch, until=10.0)
-    pose(watch, 15.0, 2.0 - 0.01 * 100)
-    pose(watch, 15.1, 0.9)
-    assert watch.longest(1)[0] == 0.0
+    watch.learner_restarted()
+    # The new learner drives from 12 s on; the probe matches it only at 14 s.
+    for i in range(104, 140):
+        pose(watch, i * 0.1, 0.97 - 0.01 * max(0, i - 120))
+    assert abs(watch.longest(1)[0] - 0.4) < 1e-6, 'nothing judged before the match'
+    matched(watch, 2)
+    pose(watch, 14.0, 0.97 - 0.01 * 21)
+    assert abs(watch.longest(1)[0] - 4.1) < 1e-6, 'judged again once matched'
