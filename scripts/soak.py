@@ -187,9 +187,10 @@ class Watch:
     moved with no command, or only stops, since the previous pose."""
     cmd_matches: int = 0
     """cmd_vel publishers this probe has matched so far (the subscription's total count)."""
-    cmd_unseen_until: int | None = None
-    """After a learner restart: cmd_matches that mean the new learner is matched. Until then its
-    commands reach the driver but not this probe, so no pose is judged."""
+    cmd_unseen_until: int | None = 1
+    """At the start and after a learner restart: cmd_matches that mean the (new) learner is
+    matched. Until then its commands reach the driver but not this probe, so no pose is
+    judged."""
     longest_cmd_gap_s: float = 0.0
     longest_truth_gap_s: float = 0.0
     learning_transitions: set = dataclasses.field(default_factory=set)

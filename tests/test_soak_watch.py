@@ -55,6 +55,7 @@ def driving_then_silence(watch, until: float) -> None:
 
 def test_motion_after_the_last_command_counts_from_it() -> None:
     watch = soak.Watch(start_s=0.0)
+    matched(watch, 1)
     driving_then_silence(watch, until=10.7)
     longest, at = watch.longest(1)
     assert abs(longest - 0.8) < 1e-6 and abs(at - 10.7) < 1e-6
@@ -63,6 +64,19 @@ def test_motion_after_the_last_command_counts_from_it() -> None:
 def matched(watch, total: int) -> None:
     """The probe's cmd_vel subscription has matched `total` publishers so far."""
     watch.on_cmd_matched(types.SimpleNamespace(total_count=total))
+
+
+def test_motion_before_the_first_learner_is_matched_is_not_judged() -> None:
+    """At the start the learner's first commands can reach the driver before this probe."""
+    watch = soak.Watch(start_s=0.0)
+    for i in range(1, 30):
+        pose(watch, i * 0.1, 2.0 - 0.01 * i)
+    assert watch.longest(1) == (0.0, None)
+    matched(watch, 1)
+    command(watch, 3.0, 0.1)
+    pose(watch, 3.1, 1.7)
+    pose(watch, 3.8, 1.69)
+    assert abs(watch.longest(1)[0] - 0.8) < 1e-6
 
 
 def test_motion_while_a_restarted_learner_is_unmatched_is_not_judged() -> None:
