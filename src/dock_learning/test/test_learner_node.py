@@ -163,6 +163,30 @@ class Rig:
         self.probe.destroy_node()
 
 
+class ObservationFeed:
+    """A Rig's `every=` callback: the square straight ahead at `distance`, now and then.
+
+    A visible observation stamped with the node's clock at most every 0.05 s, and the pose
+    given, if any, on `odom` with each.
+    """
+
+    def __init__(self, rig: Rig, pose: Odometry | None = None, distance: float = 1.0) -> None:
+        self.node, self.pose, self.distance, self._last = rig.node, pose, distance, 0.0
+        self.publishers = [rig.probe.create_publisher(DockObservation, 'dock/observation', 10)]
+        if pose is not None:
+            self.publishers.append(rig.probe.create_publisher(Odometry, 'odom', 10))
+
+    def __call__(self) -> None:
+        if time.monotonic() - self._last < 0.05:
+            return
+        self._last = time.monotonic()
+        msg = DockObservation(visible=True, alpha=0.0, distance=self.distance)
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        self.publishers[0].publish(msg)
+        if self.pose is not None:
+            self.publishers[1].publish(self.pose)
+
+
 def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
         context: Context, monkeypatch) -> None:
     """reset:=drive: the reset's commands go out between trials, fed with odom and hazards.
@@ -177,28 +201,15 @@ def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
         rig.probe.create_subscription(TrialEventMsg, 'dock/trial', trials.append, TRIAL_QOS)
         rig.probe.create_subscription(Twist, 'cmd_vel', commands.append, 100)
         rig.probe.create_subscription(TransitionMsg, 'dock/transition', transitions.append, 100)
-        observations = rig.probe.create_publisher(DockObservation, 'dock/observation', 10)
-        odom = rig.probe.create_publisher(Odometry, 'odom', 10)
         bumper = rig.probe.create_publisher(Bool, 'hazard/bumper', LATCHED_QOS)
         bumper.publish(Bool(data=True))
         pose = Odometry()
         pose.pose.pose.position.x, pose.pose.pose.position.y = 1.0, 2.0
         pose.pose.pose.orientation.z, pose.pose.pose.orientation.w = math.sin(0.25), math.cos(
             0.25)
-        distance = [1.0]
-        last = [0.0]
-
-        def publish() -> None:
-            if time.monotonic() - last[0] < 0.05:
-                return
-            last[0] = time.monotonic()
-            msg = DockObservation(visible=True, alpha=0.0, distance=distance[0])
-            msg.header.stamp = node.get_clock().now().to_msg()
-            observations.publish(msg)
-            odom.publish(pose)
-
+        publish = ObservationFeed(rig, pose)
         assert rig.spin_until(lambda: min(p.get_subscription_count()
-                                          for p in (observations, odom, bumper)) > 0)
+                                          for p in (*publish.publishers, bumper)) > 0)
         rig.spin_until(lambda: False, 0.3)
         assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_STARTED
                                           for t in trials), every=publish)
@@ -206,7 +217,7 @@ def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
         assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_MISSED
                                           for t in trials), every=publish)
         assert 'bump' in trials[-1].reason
-        distance[0] = 0.5
+        publish.distance = 0.5
         assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_RESET_FAILED
                                           for t in trials), every=publish)
         reset = BackOffThenGiveUp.made[-1]
@@ -243,23 +254,12 @@ def test_the_policy_update_waits_with_the_robot_stopped(context: Context, monkey
     try:
         trials = []
         rig.probe.create_subscription(TrialEventMsg, 'dock/trial', trials.append, TRIAL_QOS)
-        observations = rig.probe.create_publisher(DockObservation, 'dock/observation', 10)
-        distance = [1.0]
-        last = [0.0]
-
-        def publish() -> None:
-            if time.monotonic() - last[0] < 0.05:
-                return
-            last[0] = time.monotonic()
-            msg = DockObservation(visible=True, alpha=0.0, distance=distance[0])
-            msg.header.stamp = node.get_clock().now().to_msg()
-            observations.publish(msg)
-
-        assert rig.spin_until(lambda: observations.get_subscription_count() > 0)
+        publish = ObservationFeed(rig)
+        assert rig.spin_until(lambda: publish.publishers[0].get_subscription_count() > 0)
         assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_STARTED
                                           for t in trials), every=publish)
         assert rig.spin_until(lambda: node.trials.agent.steps >= 2, every=publish)
-        distance[0] = 0.1
+        publish.distance = 0.1
         assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_DOCKED
                                           for t in trials), every=publish)
         assert rig.spin_until(lambda: (-0.1, 0.0) in sent, every=publish), 'the reset drove'
