@@ -280,16 +280,24 @@ def main() -> None:
         write('camera_view', views)
         return
     if args.table:
-        text = render(json.loads(pathlib.Path(args.table).read_text())['results'])
-        print(text)
-        if args.docs:
-            write_docs(args.name, text)
-            print(f'wrote {pathlib.Path(DOCS).relative_to(ROOT)}')
-        return
-    algorithms = args.algorithms.split(',')
-    unknown = sorted(set(algorithms) - set(ALGORITHMS))
-    if unknown:
-        parser.error(f'unknown learner(s) {unknown}; known: {", ".join(ALGORITHMS)}')
+        results = json.loads(pathlib.Path(args.table).read_text())['results']
+    else:
+        algorithms = args.algorithms.split(',')
+        unknown = sorted(set(algorithms) - set(ALGORITHMS))
+        if unknown:
+            parser.error(f'unknown learner(s) {unknown}; known: {", ".join(ALGORITHMS)}')
+        results = measure(args, algorithms)
+    text = render(results)
+    print(text)
+    if not args.table:
+        print(f'wrote {write(args.name, results).relative_to(ROOT)}')
+    if args.docs:
+        write_docs(args.name, text)
+        print(f'wrote {pathlib.Path(DOCS).relative_to(ROOT)}')
+
+
+def measure(args: argparse.Namespace, algorithms: list[str]) -> dict[str, Any]:
+    """Every configuration's sessions and their summaries, as results/bench/NAME.json holds."""
     configs = [(algorithm, camera, mode) for algorithm in algorithms
                for camera in args.cameras.split(',') for mode in args.modes.split(',')]
     tasks = [(mode, seed, args.preset, camera, args.trials, algorithm, args.goal_distance)
@@ -302,16 +310,9 @@ def main() -> None:
         runs = [s for s in sessions if (s['algorithm'], s['camera'], s['mode']) == (
             algorithm, camera, mode)]
         summary[f'{algorithm}/{camera}/{mode}'] = summarise(runs, args.preset)
-    results = {'algorithms': algorithms, 'preset': args.preset,
-               'goal_distance_m': args.goal_distance, 'learning_trials': args.trials,
-               'seeds': args.seeds, 'summary': summary, 'sessions': sessions}
-    text = render(results)
-    print(text)
-    path = write(args.name, results)
-    print(f'wrote {path.relative_to(ROOT)}')
-    if args.docs:
-        write_docs(args.name, text)
-        print(f'wrote {pathlib.Path(DOCS).relative_to(ROOT)}')
+    return {'algorithms': algorithms, 'preset': args.preset,
+            'goal_distance_m': args.goal_distance, 'learning_trials': args.trials,
+            'seeds': args.seeds, 'summary': summary, 'sessions': sessions}
 
 
 def render(results: dict[str, Any]) -> str:
