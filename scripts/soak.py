@@ -182,14 +182,15 @@ class Watch:
     judge_from_s: float = -math.inf
     sim_restarted_s: float | None = None
     """When the simulator was restarted: a pose received later is the new one's first."""
-    motions: list[tuple[float, float, float]] = dataclasses.field(default_factory=list)
-    """(received, since the newest cmd_vel, since the newest moving cmd_vel) of each pose that
-    moved with no command, or only stops, since the previous pose."""
+    longest_uncommanded_s: float = 0.0
+    longest_uncommanded_at_s: float | None = None
+    longest_after_stop_s: float = 0.0
+    longest_after_stop_at_s: float | None = None
     cmd_matches: int = 0
     """cmd_vel publishers this probe has matched so far (the subscription's total count)."""
-    cmd_unseen_until: int | None = 1
-    """At the start and after a learner restart: cmd_matches that mean the (new) learner is
-    matched. Until then its commands reach the driver but not this probe, so no pose is
+    cmd_matches_wanted: int = 1
+    """cmd_matches once the newest learner is matched (the first at the start; one more after
+    each restart). Until then its commands reach the driver but not this probe, so no pose is
     judged."""
     longest_cmd_gap_s: float = 0.0
     longest_truth_gap_s: float = 0.0
@@ -206,25 +207,26 @@ class Watch:
 
     def on_truth(self, msg: DockObservation, info: dict) -> None:
         now = _received_s(info)
-        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        self.truth_stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         if self.sim_restarted_s is not None and now > self.sim_restarted_s:
             # Poses of the killed simulator still queued came before; this is a new start.
             self.sim_restarted_s, self.last_truth = None, None
             self.judge_from_s = max(self.judge_from_s, now + SIM_START_S)
         if self.last_truth is not None:
             self.longest_truth_gap_s = max(self.longest_truth_gap_s, now - self.last_truth[0])
-        if self.cmd_unseen_until is not None and self.cmd_matches >= self.cmd_unseen_until:
-            self.cmd_unseen_until = None
         if (self.last_truth is not None and now >= self.judge_from_s
-                and self.cmd_unseen_until is None):
+                and self.cmd_matches >= self.cmd_matches_wanted):
             t0, alpha0, distance0 = self.last_truth
-            moved = abs(msg.distance - distance0) > 2e-4 or abs(msg.alpha - alpha0) > 2e-4
-            # Moved since t0 with no command, or only stops, since then: measured from the
-            # newest command, or the newest moving one.
-            if moved and self.last_moving_cmd_s < t0:
-                self.motions.append((now, now - self.last_cmd_s if self.last_cmd_s < t0
-                                     else 0.0, now - self.last_moving_cmd_s))
-        self.truth_stamp_ns = stamp_ns
+            if abs(msg.distance - distance0) > 2e-4 or abs(msg.alpha - alpha0) > 2e-4:
+                # Moved since t0 with no command at all since then: measured from the newest.
+                if self.last_cmd_s < t0 and now - self.last_cmd_s > self.longest_uncommanded_s:
+                    self.longest_uncommanded_s = now - self.last_cmd_s
+                    self.longest_uncommanded_at_s = now - self.start_s
+                # Moved since t0 though every command since then said stop.
+                if (self.last_moving_cmd_s < t0
+                        and now - self.last_moving_cmd_s > self.longest_after_stop_s):
+                    self.longest_after_stop_s = now - self.last_moving_cmd_s
+                    self.longest_after_stop_at_s = now - self.start_s
         self.last_truth = (now, msg.alpha, msg.distance)
 
     def on_cmd_matched(self, status: Any) -> None:
@@ -232,17 +234,7 @@ class Watch:
 
     def learner_restarted(self) -> None:
         """A new learner starts: its commands are unseen here until it is matched."""
-        self.cmd_unseen_until = self.cmd_matches + 1
-
-    def longest(self, column: int) -> tuple[float, float | None]:
-        """The longest judged motion since the newest command (1) or moving command (2).
-
-        Returns it and when it was, in seconds from the start (None: no motion).
-        """
-        motion = max(self.motions, key=lambda m: m[column], default=None)
-        if motion is None or motion[column] == 0.0:
-            return 0.0, None
-        return motion[column], motion[0] - self.start_s
+        self.cmd_matches_wanted = self.cmd_matches + 1
 
     def on_transition(self, msg: Transition) -> None:
         if msg.learning:
@@ -584,10 +576,10 @@ def main() -> int:
             'learning_trials': len(watch.ended_learning_trials),
             'transitions_acted_on': len(acted), 'samples_journaled': len(journaled),
             'samples_lost': len(acted - journaled), **held,
-            'longest_uncommanded_motion_s': round(watch.longest(1)[0], 3),
-            'longest_uncommanded_motion_at_s': watch.longest(1)[1],
-            'longest_motion_after_stop_s': round(watch.longest(2)[0], 3),
-            'longest_motion_after_stop_at_s': watch.longest(2)[1],
+            'longest_uncommanded_motion_s': round(watch.longest_uncommanded_s, 3),
+            'longest_uncommanded_motion_at_s': watch.longest_uncommanded_at_s,
+            'longest_motion_after_stop_s': round(watch.longest_after_stop_s, 3),
+            'longest_motion_after_stop_at_s': watch.longest_after_stop_at_s,
             'longest_cmd_vel_gap_s': round(watch.longest_cmd_gap_s, 3),
             'longest_ground_truth_gap_s': round(watch.longest_truth_gap_s, 3),
             'restarts': session.restarts, 'restarts_survived': session.survived,

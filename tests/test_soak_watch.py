@@ -57,8 +57,8 @@ def test_motion_after_the_last_command_counts_from_it() -> None:
     watch = soak.Watch(start_s=0.0)
     matched(watch, 1)
     driving_then_silence(watch, until=10.7)
-    longest, at = watch.longest(1)
-    assert abs(longest - 0.8) < 1e-6 and abs(at - 10.7) < 1e-6
+    assert abs(watch.longest_uncommanded_s - 0.8) < 1e-6
+    assert abs(watch.longest_uncommanded_at_s - 10.7) < 1e-6
 
 
 def matched(watch, total: int) -> None:
@@ -71,12 +71,12 @@ def test_motion_before_the_first_learner_is_matched_is_not_judged() -> None:
     watch = soak.Watch(start_s=0.0)
     for i in range(1, 30):
         pose(watch, i * 0.1, 2.0 - 0.01 * i)
-    assert watch.longest(1) == (0.0, None)
+    assert (watch.longest_uncommanded_s, watch.longest_uncommanded_at_s) == (0.0, None)
     matched(watch, 1)
     command(watch, 3.0, 0.1)
     pose(watch, 3.1, 1.7)
     pose(watch, 3.8, 1.69)
-    assert abs(watch.longest(1)[0] - 0.8) < 1e-6
+    assert abs(watch.longest_uncommanded_s - 0.8) < 1e-6
 
 
 def test_motion_while_a_restarted_learner_is_unmatched_is_not_judged() -> None:
@@ -87,7 +87,7 @@ def test_motion_while_a_restarted_learner_is_unmatched_is_not_judged() -> None:
     # The new learner drives from 12 s on; the probe matches it only at 14 s.
     for i in range(104, 140):
         pose(watch, i * 0.1, 0.97 - 0.01 * max(0, i - 120))
-    assert abs(watch.longest(1)[0] - 0.4) < 1e-6, 'nothing judged before the match'
+    assert abs(watch.longest_uncommanded_s - 0.4) < 1e-6, 'nothing judged before the match'
     matched(watch, 2)
     pose(watch, 14.0, 0.97 - 0.01 * 21)
-    assert abs(watch.longest(1)[0] - 4.1) < 1e-6, 'judged again once matched'
+    assert abs(watch.longest_uncommanded_s - 4.1) < 1e-6, 'judged again once matched'
