@@ -297,7 +297,7 @@ def test_pause_during_a_reset_stops_the_wheels_and_resume_goes_on(session: Recor
     pause, resume = trigger(graph, '/learner/pause'), trigger(graph, '/learner/resume')
     graph.spin_until(resetting, 150.0, 'a reset driving')
     last = session.trials[-1].trial
-    asked, asked_sim = time.monotonic(), session.sim_now()
+    asked = time.monotonic()
     reply = pause()
     assert reply.success and 'robot stopped' in reply.message, reply.message
     events = len(session.trials)
@@ -305,14 +305,16 @@ def test_pause_during_a_reset_stops_the_wheels_and_resume_goes_on(session: Recor
                                  for at, _, m in session.commands), 5.0, 'a stop')
     stop = next(at for at, _, m in session.commands if at > asked
                 and not (m.linear.x or m.angular.z))
-    # The wheels are judged on the simulator's truth, not on when the stop reached this
-    # probe: a policy update just before the pause holds the learner with the robot already
-    # stopped, and the probe's view of sim time lags under load. Still from one control period
-    # after asking on, for 3 simulated seconds (their wall time varies).
-    graph.spin_until(lambda: len(session.truth_after(asked_sim + CONTROL_PERIOD_S)) > 30, 60.0,
-                     '3 simulated seconds')
+    # The wheels are judged on the simulator's truth, in sim time. The reply comes once the
+    # simulator has the stop (the learner waits for its acknowledgement); the probe's own view
+    # of sim time lags under load, so the reference is its view after the reply and the stop
+    # have both arrived (a view taken before asking lagged over a control period in CI). From
+    # one control period after it on, for 3 simulated seconds, the robot stands still.
+    stopped_sim = session.sim_now()
+    graph.spin_until(lambda: len(session.truth_after(stopped_sim + CONTROL_PERIOD_S)) > 30,
+                     60.0, '3 simulated seconds')
     assert all(not (m.linear.x or m.angular.z) for at, _, m in session.commands if at > stop)
-    assert len(set(session.truth_after(asked_sim + CONTROL_PERIOD_S))) == 1, \
+    assert len(set(session.truth_after(stopped_sim + CONTROL_PERIOD_S))) == 1, \
         'the robot stood still while paused'
     assert len(session.trials) == events, 'no trial while paused'
     assert resume().success
