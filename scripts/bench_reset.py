@@ -11,8 +11,11 @@ the camera preset sees the whole square. Time is simulated robot time.
 Per session of `--trials` learning trials (20 greedy evaluation trials after every 5):
 reset time per trial, the reached starts against the start distribution, interventions (a
 reset that failed, the robot then carried to a start), and the robot minutes until an
-evaluation first reaches 90%. Prints a Markdown table, writes results/bench/reset.json and,
-with --docs, the table into docs/unattended.md between its markers.
+evaluation first reaches 90%: all of them (evaluations included), and those of learning (each
+learning trial and the reset after it, what a session without evaluations would take: the
+paper's measure, 29 minutes for its 28 trials). Prints a Markdown table, writes
+results/bench/reset.json and, with --docs, the table into docs/unattended.md between its
+markers.
 """
 
 from __future__ import annotations
@@ -80,16 +83,19 @@ def session(mode: str, seed: int, preset: str, camera: str, learning_trials: int
     reset = DriveReset(ResetConfig(view_alpha_deg=view_deg, position_deg=MODES[mode]), task,
                        starts, np.random.default_rng(seed + 2))
     t, tick = 0.0, 0
+    learning_s = 0.0
+    """Robot time of the learning trials and the resets after them (trials.learning holds
+    from a trial's start until the next start)."""
     resetting, reset_t = False, 0.0
     resets, evaluations, log = [], [], []
     block: list[bool] = []
-    to_90_s = None
+    to_90_s = to_90_learning_s = None
     interventions = 0
     bumped_trials: set[int] = set()
     wall_start = time.perf_counter()
 
     def trial_events(events: list) -> None:
-        nonlocal resetting, reset_t, to_90_s
+        nonlocal resetting, reset_t, to_90_s, to_90_learning_s
         for event in events:
             # Transitions (what learner_node publishes on dock/transition) and starts pass.
             if not isinstance(event, TrialEvent) or event.outcome == Outcome.STARTED:
@@ -101,9 +107,10 @@ def session(mode: str, seed: int, preset: str, camera: str, learning_trials: int
                 if len(block) == task.eval_trials:
                     success = sum(block) / len(block)
                     evaluations.append({'learning_trials': trials.learning_trials,
-                                        'success': success, 'robot_s': t})
+                                        'success': success, 'robot_s': t,
+                                        'learning_robot_s': learning_s})
                     if success >= 0.9 and to_90_s is None:
-                        to_90_s = t
+                        to_90_s, to_90_learning_s = t, learning_s
                     block.clear()
             if mode != 'teleport':
                 reset.begin(t, event.outcome)
@@ -143,10 +150,12 @@ def session(mode: str, seed: int, preset: str, camera: str, learning_trials: int
                 trial_events(events)
         robot.drive(*command, TICK_S)
         t += TICK_S
+        if trials.learning:
+            learning_s += TICK_S
         tick += 1
     return {'mode': mode, 'seed': seed, 'preset': preset, 'camera': camera,
             'algorithm': algorithm, 'goal_distance_m': goal_distance_m, 'robot_s': t,
-            'to_90_robot_s': to_90_s,
+            'to_90_robot_s': to_90_s, 'to_90_learning_robot_s': to_90_learning_s,
             'evaluations': evaluations, 'resets': resets, 'interventions': interventions,
             'bumps_in_trials': len(bumped_trials), 'trials': log,
             'wall_s': time.perf_counter() - wall_start}
@@ -158,13 +167,21 @@ def summarise(sessions: list[dict[str, Any]], preset: str) -> dict[str, Any]:
     low, high = starts.start_distance_m
     resets = [r for s in sessions for r in s['resets'] if not r['failed']]
     durations = np.array([r['duration_s'] for r in resets]) if resets else np.zeros(0)
-    minutes = [s['to_90_robot_s'] / 60 if s['to_90_robot_s'] is not None else None
-               for s in sessions]
-    reached = [m for m in minutes if m is not None]
-    out = {'sessions': len(sessions), 'minutes_to_90': minutes,
-           'minutes_to_90_median': float(np.median(reached)) if len(reached) * 2 > len(
-               minutes) else None,
-           'reached_90': len(reached),
+
+    def minutes(key: str) -> list[float | None]:
+        return [s[key] / 60 if s[key] is not None else None for s in sessions]
+
+    def median(values: list[float | None]) -> float | None:
+        """The median session's; None unless more than half the sessions reached 90%."""
+        reached = [m for m in values if m is not None]
+        return float(np.median(reached)) if len(reached) * 2 > len(values) else None
+
+    total, learning = minutes('to_90_robot_s'), minutes('to_90_learning_robot_s')
+    out = {'sessions': len(sessions), 'minutes_to_90': total,
+           'minutes_to_90_median': median(total),
+           'learning_minutes_to_90': learning,
+           'learning_minutes_to_90_median': median(learning),
+           'reached_90': sum(m is not None for m in total),
            'interventions': sum(s['interventions'] for s in sessions),
            'bumps_in_trials': sum(s['bumps_in_trials'] for s in sessions),
            'session_robot_minutes': float(np.median([s['robot_s'] for s in sessions]) / 60),
@@ -195,10 +212,10 @@ def rows(summary: dict[str, Any]) -> list[list[Any]]:
     out = []
     for key, s in summary.items():
         algorithm, camera, mode = key.split('/')
-        median = s['minutes_to_90_median']
         out.append([
             label(algorithm), camera, mode, f"{s['reached_90']}/{s['sessions']}",
-            '-' if median is None else f'{median:.1f}',
+            *('-' if s[key] is None else f'{s[key]:.1f}'
+              for key in ('minutes_to_90_median', 'learning_minutes_to_90_median')),
             f"{s['reset_s_median']:.1f} / {s['reset_s_p95']:.1f}" if 'resets' in s else '0',
             (f"{s['distance_range_m'][0]:.2f}-{s['distance_range_m'][1]:.2f} m, "
              f"{s['alpha_range_deg'][0]:.0f} to {s['alpha_range_deg'][1]:.0f} deg "
@@ -212,6 +229,7 @@ def rows(summary: dict[str, Any]) -> list[list[Any]]:
 
 
 HEADER = ['learner', 'camera', 'reset', 'sessions reaching 90%', 'robot min to 90% (median)',
+          'learning robot min to 90% (median)',
           'reset s (median / p95)', 'reached starts (distance, alpha)',
           'position angle of reached starts', 'interventions', 'bumps in trials',
           'session robot min']

@@ -24,6 +24,7 @@ import os
 import pathlib
 import sys
 import time
+from typing import Any
 
 # Only the standard library above: `--help` works in any shell. The rest needs the built
 # workspace (`source scripts/env.sh`, which scripts/run_demo.sh does) and is imported in main().
@@ -130,6 +131,8 @@ class Monitor:
         self._last_frame_t = -1e9
         self._turn = 0.0
         self._observations: dict[tuple[int, int], tuple[float, float]] = {}
+        self._pending: dict[tuple[int, int], tuple[Any, float]] = {}
+        """Debug images whose observation has not arrived yet, by stamp (a few, the newest)."""
         self._last: tuple | None = None
 
     def outcome_name(self, outcome: int) -> str:
@@ -143,7 +146,7 @@ class Monitor:
 
     def on_trial(self, msg, now_s: float) -> None:
         if msg.outcome == 0:
-            self.frames, self._last = [], None
+            self.frames, self._last, self._pending = [], None, {}
             self._trial, self._in_trial, self._t0 = msg.trial, True, now_s
             self._last_frame_t = -1e9
             self.path.start_trial()
@@ -176,6 +179,8 @@ class Monitor:
             self._observations[stamp] = (msg.alpha, msg.distance)
             if len(self._observations) > 50:
                 self._observations.pop(next(iter(self._observations)))
+            if stamp in self._pending:
+                self._keep_frame(stamp, *self._pending.pop(stamp))
 
     def on_ground_truth(self, msg, now_s: float) -> None:
         if self._in_trial:
@@ -186,14 +191,27 @@ class Monitor:
         self.path.on_turn_rate(now_s, msg.angular.z)
 
     def on_debug_image(self, msg, now_s: float) -> None:
-        import cv2
-        import numpy as np
-
         if (not self._in_trial or msg.encoding != 'bgr8' or now_s - self._last_frame_t
                 < FRAME_PERIOD_S or len(self.frames) >= 4 * GIF_FRAMES):
             return
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
-        if stamp not in self._observations or not self.path.path:
+        if not self.path.path:
+            return
+        if stamp not in self._observations:
+            # Its observation is still queued behind it (a probe that lags takes the newest
+            # of its few queued images, but its observations in order): kept until it comes.
+            self._pending[stamp] = (msg, now_s)
+            if len(self._pending) > 5:
+                self._pending.pop(next(iter(self._pending)))
+            return
+        self._keep_frame(stamp, msg, now_s)
+
+    def _keep_frame(self, stamp: tuple[int, int], msg: Any, now_s: float) -> None:
+        """Annotate a debug image with its observation and keep it for the GIF."""
+        import cv2
+        import numpy as np
+
+        if not self._in_trial or now_s - self._last_frame_t < FRAME_PERIOD_S:
             return
         self._last_frame_t = now_s
         frame = np.frombuffer(msg.data, np.uint8).reshape(msg.height, msg.width, 3)

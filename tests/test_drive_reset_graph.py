@@ -259,6 +259,11 @@ def test_no_sample_of_a_reset_is_journaled(session: Record) -> None:
     ends = {t.trial: t for t in session.ended()}
     done = {trial for trial, t in ends.items() if t.learning}
     assert {1, 2, 3} <= done, 'the first trials learn (sim.yaml: evaluations after 5)'
+    # A trial's end on dock/trial may reach the probe before its last transition (two topics,
+    # no order between them): wait until every ended trial's steps have been heard.
+    session.graph.spin_until(lambda: all(
+        sum(t.trial == trial for t in session.transitions) >= ends[trial].steps
+        for trial in done), 10.0, "the ended trials' transitions")
     samples = [s for s in journal(session.checkpoint) if s['trial'] in done]
     learned = [t for t in session.transitions if t.trial in done and t.learning]
 
@@ -301,8 +306,11 @@ def test_pause_during_a_reset_stops_the_wheels_and_resume_goes_on(session: Recor
     reply = pause()
     assert reply.success and 'robot stopped' in reply.message, reply.message
     events = len(session.trials)
+    # Under load the probe works through a backlog of every topic it hears: the stop comes
+    # after the moving commands queued before it, seconds of wall time later (a run waited
+    # more than 5 s); its sim time is what is judged.
     graph.spin_until(lambda: any(at > asked and not (m.linear.x or m.angular.z)
-                                 for at, _, m in session.commands), 5.0, 'a stop')
+                                 for at, _, m in session.commands), 30.0, 'a stop')
     stop = next(at for at, _, m in session.commands if at > asked
                 and not (m.linear.x or m.angular.z))
     # The wheels are judged on the simulator's truth, in sim time. The reply comes once the

@@ -76,6 +76,16 @@ NODE_PARAMS: dict[str, Param] = {
     'start_preset': Param('wide', 'With reset:=drive, the start distribution the robot drives '
                                   'to (dock_task.starts.START_PRESETS).',
                           choices=tuple(START_PRESETS)),
+    'reset_position_deg': Param(10.0, "With reset:=drive, position angles (from the wall's "
+                                      'normal through the square) the robot drives to, uniform '
+                                      'within +-this; start_preset gives distances and bearings. '
+                                      'The round body reaches the 0.18 m goal only within about '
+                                      '19 deg of the normal (docs/unattended.md).',
+                                low=0.0, high=89.0),
+    'reset_view_alpha_deg': Param(80.0, 'With reset:=drive, bearings of the starts are drawn '
+                                        "within this (and start_preset's): the camera must see "
+                                        'the square there (a ~65 deg webcam: 25).',
+                                  low=0.0, low_open=True, high=80.0),
 }
 """learner_node's own parameters."""
 
@@ -179,6 +189,8 @@ class LearnerParams:
     max_decision_age_s: float
     reset: str
     start_preset: str
+    reset_position_deg: float
+    reset_view_alpha_deg: float
 
 
 class LearnerNode(Node):
@@ -244,7 +256,9 @@ class LearnerNode(Node):
         except ImportError as exc:
             raise ParamError(f'parameter reset: got {p.reset!r}, but the drive reset cannot be '
                              f'loaded ({exc}); allowed here: wait') from None
-        return DriveReset(ResetConfig(), config, START_PRESETS[p.start_preset],
+        return DriveReset(ResetConfig(position_deg=p.reset_position_deg,
+                                      view_alpha_deg=p.reset_view_alpha_deg),
+                          config, START_PRESETS[p.start_preset],
                           np.random.default_rng([p.seed, 1]))
 
     def _report(self, kind: str, message: str) -> None:

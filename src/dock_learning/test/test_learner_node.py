@@ -92,6 +92,28 @@ def test_a_bad_value_is_refused_naming_parameter_value_and_range(context: Contex
     assert says in str(refused.value)
 
 
+def test_the_drive_resets_starts_follow_its_parameters(context: Context) -> None:
+    """reset_position_deg and reset_view_alpha_deg bound the starts the reset drives to.
+
+    By default the position angles stay within 10 deg of the wall's normal (the wide preset's
+    are 40), where the round body can reach the goal.
+    """
+    for params, position_deg, alpha_deg in (
+            ({}, 10.0, 30.0),
+            ({'reset_position_deg': 4.0, 'reset_view_alpha_deg': 12.0}, 4.0, 12.0)):
+        node = learner(context, reset='drive', **params)
+        try:
+            targets = [node.trials.reset._draw_target() for _ in range(400)]
+        finally:
+            node.destroy_node()
+        positions = [abs(math.degrees(p)) for _, p in targets]
+        alphas = [abs(math.degrees(a)) for (_, a), _ in targets]
+        assert position_deg * 0.9 < max(positions) <= position_deg, params
+        assert alpha_deg * 0.9 < max(alphas) <= alpha_deg, params
+    with pytest.raises(ParamError, match='reset_view_alpha_deg'):
+        learner(context, reset='drive', reset_view_alpha_deg=0.0)
+
+
 def test_an_integer_is_accepted_for_a_float_parameter(context: Context) -> None:
     """control_period_s:=1 (an integer) is taken as 1.0, the one typing policy."""
     node = learner(context, control_period_s=1, obs_timeout_s=1)
