@@ -125,7 +125,11 @@ def test_published_transitions_are_the_journal(graph: Graph, tmp_path: pathlib.P
                      'two learning trials and an evaluation')
     learner.signal(signal.SIGINT)
     assert learner.wait(10.0) == 0, learner.log()
-    graph.spin_for(0.5)
+    # Under load the probe may still be working through what the learner sent before it
+    # exited: as many learning transitions as journal lines, or the comparison below says
+    # which are missing.
+    graph.probe.spin_until(lambda: sum(t.learning for t in transitions) >= len(
+        journal_samples(checkpoint)), 10.0)
     learned = [t for t in transitions if t.learning]
     assert [(t.trial, t.alpha, t.distance, t.action, t.reward, [t.next_alpha, t.next_distance],
              t.terminated, t.truncated) for t in learned] == [

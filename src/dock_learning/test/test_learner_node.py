@@ -155,7 +155,7 @@ class BackOffThenGiveUp:
 def drive_reset_learner(context: Context, monkeypatch) -> LearnerNode:
     """A learner with reset:=drive, its reset the BackOffThenGiveUp stand-in."""
     fake = types.ModuleType('dock_learning.reset')
-    fake.DriveReset, fake.ResetConfig = BackOffThenGiveUp, lambda: None
+    fake.DriveReset, fake.ResetConfig = BackOffThenGiveUp, lambda **limits: None
     monkeypatch.setitem(sys.modules, 'dock_learning.reset', fake)
     return learner(context, reset='drive', algorithm='q_learning', eval_every=0,
                    control_period_s=0.2, cmd_rate_hz=20.0, max_decision_age_s=0.5)
