@@ -68,16 +68,20 @@ def test_replay_publishes_the_recorded_bytes_in_time(graph: Graph,
     bag = tmp_path / 'obs_bag'
     observation_bag(bag)
     received = graph.subscribe('dock/observation', DockObservation)
-    clock = graph.subscribe('/clock', Clock)
+    clock = graph.subscribe('/clock', Clock, 1000)
     replay = graph.start('dock_sim', 'bag_replay',
                          params={'bag': str(bag), 'rate': 1.0, 'clock': True})
     graph.spin_until(lambda: len(received) >= 20, 15.0, '20 replayed observations')
     assert [round(m.alpha, 4) for m in received] == [round(0.01 * i, 4) for i in range(20)]
     assert [m.header.stamp.sec for m in received] == list(range(20))
     assert replay.wait(30.0) == 0, replay.log()
-    bag_times = [c.clock.sec + c.clock.nanosec * 1e-9 for c in clock]
-    assert bag_times[0] >= 1.0 and bag_times[-1] <= 1.0 + 19 * 0.05 + 1e-9
-    assert len(clock) >= 80
+    bag_ns = [c.clock.sec * 1_000_000_000 + c.clock.nanosec for c in clock]
+    assert bag_ns[0] >= 1_000_000_000 and bag_ns[-1] <= 1_000_000_000 + 19 * 50_000_000
+    # Ticks every clock_period_s (0.01 s) of bag time, 96 in all, not one per message: a
+    # loaded probe misses a few of them (its queue is deep; the publisher keeps 10), so the
+    # count is bounded loosely and each tick must lie on the 10 ms grid.
+    assert all((t - 1_000_000_000) % 10_000_000 == 0 for t in bag_ns) and bag_ns == sorted(bag_ns)
+    assert len(clock) >= 60
     assert 'published 20 messages' in replay.log()
 
 
@@ -190,12 +194,12 @@ def test_latched_topics_and_trials_from_before_the_recording_are_kept(
     graph.node.destroy_publisher(docked)
     replayed_events = graph.subscribe('dock/trial', TrialEvent, TRIAL_QOS)
     replay = graph.start('dock_sim', 'bag_replay', params={
-        'bag': str(bag), 'wait_for_subscribers_s': 2.0})
-    graph.spin_until(lambda: 'publishing anyway' in replay.log(), 15.0, 'the wait to end')
+        'bag': str(bag), 'wait_for_subscribers_s': 8.0})
+    graph.spin_until(lambda: 'publishing anyway' in replay.log(), 30.0, 'the wait to end')
     # At the start the probe's dock/trial subscription may not be discovered yet; by the end of
-    # the wait only /docked has none.
-    assert 'waiting up to 2 s for a subscriber on each of' in replay.log()
-    assert "no subscriber on ['/docked'] after 2 s: publishing anyway" in replay.log()
+    # the wait only /docked has none (a loaded run had not discovered it within 2 s).
+    assert 'waiting up to 8 s for a subscriber on each of' in replay.log()
+    assert "no subscriber on ['/docked'] after 8 s: publishing anyway" in replay.log()
     graph.spin_for(0.5)  # the latched value is published now, before anyone listens
     (info,) = graph.node.get_publishers_info_by_topic('/docked')
     assert info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
