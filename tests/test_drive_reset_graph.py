@@ -22,6 +22,7 @@ from typing import Callable, Iterator
 import pytest
 import yaml
 from dock_interfaces.msg import DockObservation, Transition, TrialEvent
+from dock_learning.reset import ResetConfig
 from dock_ros.qos import TRIAL_QOS
 from dock_sim.bringup import launch_file
 from dock_sim.launch_xml import find_package_share, load_launch
@@ -51,15 +52,16 @@ def stamp_s(msg) -> float:
 class Record:
     """What the probe heard of one graph.
 
-    Each command comes with the wall time it arrived and the sim time then (the newest ground
-    truth's stamp: commands carry no stamp).
+    Each command comes with the wall time it arrived. Commands carry no stamp, and a loaded
+    probe takes them in behind the ground truth, so no test dates a command by the sim time
+    the probe knows when it arrives; what the robot did in sim time is read from the truth.
     """
 
     graph: Graph
     checkpoint: pathlib.Path | None = None
     """The learner's checkpoint folder, if it has one."""
     trials: list[TrialEvent] = dataclasses.field(default_factory=list)
-    commands: list[tuple[float, float, Twist]] = dataclasses.field(default_factory=list)
+    commands: list[tuple[float, Twist]] = dataclasses.field(default_factory=list)
     truth: list[DockObservation] = dataclasses.field(default_factory=list)
     transitions: list[Transition] = dataclasses.field(default_factory=list)
     subscriptions: list = dataclasses.field(default_factory=list)
@@ -81,8 +83,7 @@ class Record:
                    if s.topic_name.lstrip('/') in topics)
 
     def _on_command(self, msg: Twist) -> None:
-        sim = self.sim_now() if self.truth else 0.0
-        self.commands.append((time.monotonic(), sim, msg))
+        self.commands.append((time.monotonic(), msg))
 
     def ended(self, outcomes: set[int] = ENDS) -> list[TrialEvent]:
         """The trial events with one of outcomes, in order."""
@@ -108,6 +109,38 @@ class Record:
     def log(self, name: str) -> str:
         """Everything one process of the graph printed so far."""
         return next(p for p in self.graph.processes if p.name == name).log()
+
+
+def first_moves(truth: list[DockObservation]) -> tuple[str, float]:
+    """How the robot first moved in a run of ground truths, and how far it went so.
+
+    The square sits at (d cos alpha, d sin alpha) in the robot's frame. A turn in place about
+    the robot's centre keeps d; driving straight by s moves the square to
+    (d cos alpha - s, d sin alpha), which changes d and keeps d sin alpha. So each step is a
+    'turn', a 'reverse' or 'forward' (s = d cos alpha - d' cos alpha'), or another motion
+    ('arc'); the answer is the first moving step's kind and the metres (or radians, for a
+    turn) of the run of steps of that kind it begins. ('still', 0) if the robot never moved.
+    Driving forward at the start is left out: it is the trial's last command, in effect until
+    the reset's first arrives (a reset never starts by driving forward).
+    """
+    kind, amount = 'still', 0.0
+    for before, after in zip(truth, truth[1:]):
+        lateral = after.distance * math.sin(after.alpha) - before.distance * math.sin(before.alpha)
+        forward = (before.distance * math.cos(before.alpha)
+                   - after.distance * math.cos(after.alpha))
+        turned = abs(math.remainder(after.alpha - before.alpha, math.tau))
+        if abs(after.distance - before.distance) <= 1e-4:
+            step, size = ('turn', turned) if turned > 1e-4 else ('still', 0.0)
+        elif abs(lateral) < 0.002:
+            step, size = ('forward', forward) if forward > 0 else ('reverse', -forward)
+        else:
+            step, size = 'arc', abs(after.distance - before.distance)
+        if step == 'still' or (kind == 'still' and step in ('forward', 'arc')):
+            continue
+        if kind not in ('still', step):
+            break
+        kind, amount = step, amount + size
+    return kind, amount
 
 
 def trigger(graph: Graph, service: str) -> Callable[[], Trigger.Response]:
@@ -166,12 +199,12 @@ def test_a_reset_that_cannot_find_the_square_gives_up_stops_and_says_why(
     assert failed.trial == 1 and 'not seen in a full turn' in failed.reason, failed.reason
     gave_up = time.monotonic()
     ended = record.ended()[0]
-    searched = [m for _, sim, m in record.commands
-                if stamp_s(ended) < sim < stamp_s(failed) and m.angular.z and not m.linear.x]
+    # Every learning action drives forward, so a turn in place is the reset's search.
+    searched = [m for _, m in record.commands if m.angular.z and not m.linear.x]
     assert len(searched) > 30, 'the reset turned in place, searching'
     graph.spin_until(lambda: len(record.truth_after(stamp_s(failed) + CONTROL_PERIOD_S)) > 20,
                      60.0, '3 simulated seconds after it gave up')
-    after = [m for at, _, m in record.commands if at > gave_up + 0.1]
+    after = [m for at, m in record.commands if at > gave_up + 0.1]
     assert len(after) > 5 and all(not (m.linear.x or m.angular.z) for m in after), \
         'stopped once it gave up, and staying stopped'
     log = record.log('learner')
@@ -236,9 +269,16 @@ def test_a_session_of_three_trials_resets_itself_with_no_teleport(session: Recor
     for trial in (2, 3):
         ended, started = ends[trial - 1], session.started(trial)
         assert started is not None
-        between = [m for _, sim, m in session.commands
-                   if stamp_s(ended) < sim < stamp_s(started)]
-        assert any(m.linear.x < 0 for m in between), 'the robot backed off by itself'
+        between = sorted((m for m in session.truth
+                          if stamp_s(ended) < stamp_s(m) < stamp_s(started)), key=stamp_s)
+        # The reset first backs off reverse_m straight away (here the default), where it knows
+        # the square is ahead and near enough; with the square lost it searches first.
+        kind, amount = first_moves(between)
+        assert kind in ('reverse', 'turn'), (kind, amount)
+        if kind == 'reverse':
+            assert amount >= 0.7 * ResetConfig().reverse_m, 'the robot backed off by itself'
+        else:
+            assert amount >= math.radians(5.0), 'the robot turned in place, searching'
         # The reset took its time (many control periods) and the robot arrived at a start of
         # the distribution it drives to, as the simulator's ground truth has it.
         assert stamp_s(started) - stamp_s(ended) > 5 * CONTROL_PERIOD_S
@@ -297,7 +337,7 @@ def test_pause_during_a_reset_stops_the_wheels_and_resume_goes_on(session: Recor
         """The newest event ends a trial and the robot drives (a reset settles stopped)."""
         return bool(session.trials) and session.trials[-1].outcome in ENDS and any(
             at > time.monotonic() - 0.3 and (m.linear.x or m.angular.z)
-            for at, _, m in session.commands[-5:])
+            for at, m in session.commands[-5:])
 
     pause, resume = trigger(graph, '/learner/pause'), trigger(graph, '/learner/resume')
     graph.spin_until(resetting, 150.0, 'a reset driving')
@@ -310,8 +350,8 @@ def test_pause_during_a_reset_stops_the_wheels_and_resume_goes_on(session: Recor
     # after the moving commands queued before it, seconds of wall time later (a run waited
     # more than 5 s); its sim time is what is judged.
     graph.spin_until(lambda: any(at > asked and not (m.linear.x or m.angular.z)
-                                 for at, _, m in session.commands), 30.0, 'a stop')
-    stop = next(at for at, _, m in session.commands if at > asked
+                                 for at, m in session.commands), 30.0, 'a stop')
+    stop = next(at for at, m in session.commands if at > asked
                 and not (m.linear.x or m.angular.z))
     # The wheels are judged on the simulator's truth, in sim time. The reply comes once the
     # simulator has the stop (the learner waits for its acknowledgement); the probe's own view
@@ -321,7 +361,7 @@ def test_pause_during_a_reset_stops_the_wheels_and_resume_goes_on(session: Recor
     stopped_sim = session.sim_now()
     graph.spin_until(lambda: len(session.truth_after(stopped_sim + CONTROL_PERIOD_S)) > 30,
                      60.0, '3 simulated seconds')
-    assert all(not (m.linear.x or m.angular.z) for at, _, m in session.commands if at > stop)
+    assert all(not (m.linear.x or m.angular.z) for at, m in session.commands if at > stop)
     assert len(set(session.truth_after(stopped_sim + CONTROL_PERIOD_S))) == 1, \
         'the robot stood still while paused'
     assert len(session.trials) == events, 'no trial while paused'
@@ -329,6 +369,6 @@ def test_pause_during_a_reset_stops_the_wheels_and_resume_goes_on(session: Recor
     resumed = time.monotonic()
     graph.spin_until(lambda: session.started(last + 1) is not None, 150.0,
                      f'trial {last + 1} after resuming')
-    assert any(at > resumed and m.linear.x < 0 for at, _, m in session.commands), \
+    assert any(at > resumed and m.linear.x < 0 for at, m in session.commands), \
         'the reset began again (backing off) before the next trial'
     assert not session.ended({TrialEvent.OUTCOME_RESET_FAILED})

@@ -13,6 +13,9 @@ uint8 OUTCOME_MISSED = 5
 # The robot could not bring itself to a new start (the reset gave up); it stopped. See reason.
 uint8 OUTCOME_RESET_FAILED = 6
 
+# stamp: the stamp of the observation that started or ended the trial (the clock of the
+# observations and of dock/transition); an event on a command tick (no fresh observation, a
+# hazard, a reset giving up, a pause) carries learner_node's clock then.
 std_msgs/Header header
 
 # Trial number, counting from 1; the start and end events of a trial carry the same number.

@@ -291,10 +291,10 @@ class LearnerNode(Node):
             self._decision_stamp = msg.header.stamp
             self._update()
             events += self.trials.decide(t, clock=self._clock_s())
-            self._publish(events)
+            self._publish(events, msg.header.stamp)
             self._on_command()
         else:
-            self._publish(events)
+            self._publish(events, msg.header.stamp)
             if events:
                 self._on_command()
         self._update()
@@ -409,7 +409,12 @@ class LearnerNode(Node):
         else:
             self._cmd_pub.publish(twist)
 
-    def _publish(self, events: list[TrialEvent | Transition]) -> None:
+    def _publish(self, events: list[TrialEvent | Transition], stamp=None) -> None:
+        """Publish events; trial events stamped with stamp (else this node's clock now).
+
+        Events an observation brought carry its stamp, the clock of the transitions' stamps: a
+        loaded learner takes observations in late, and its own clock then runs ahead of them.
+        """
         for event in events:
             if isinstance(event, Transition):
                 self._publish_transition(event)
@@ -417,7 +422,7 @@ class LearnerNode(Node):
             msg = TrialEventMsg(trial=event.trial, outcome=int(event.outcome),
                                 steps=event.steps, total_reward=float(event.total_reward),
                                 learning=event.learning, reason=event.reason)
-            msg.header.stamp = self.get_clock().now().to_msg()
+            msg.header.stamp = stamp or self.get_clock().now().to_msg()
             self._trial_pub.publish(msg)
             kind = 'learning' if event.learning else 'evaluation'
             because = f': {event.reason}' if event.reason else ''

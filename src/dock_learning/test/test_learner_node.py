@@ -25,6 +25,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.time import Time as RosTime
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Bool
 
@@ -188,12 +189,14 @@ class Rig:
 class ObservationFeed:
     """A Rig's `every=` callback: the square straight ahead at `distance`, now and then.
 
-    A visible observation stamped with the node's clock at most every 0.05 s, and the pose
-    given, if any, on `odom` with each.
+    A visible observation stamped with the node's clock (less lag_s: a sender behind) at most
+    every 0.05 s, and the pose given, if any, on `odom` with each.
     """
 
-    def __init__(self, rig: Rig, pose: Odometry | None = None, distance: float = 1.0) -> None:
+    def __init__(self, rig: Rig, pose: Odometry | None = None, distance: float = 1.0,
+                 lag_s: float = 0.0) -> None:
         self.node, self.pose, self.distance, self._last = rig.node, pose, distance, 0.0
+        self.lag_ns, self.stamps = round(lag_s * 1e9), []
         self.publishers = [rig.probe.create_publisher(DockObservation, 'dock/observation', 10)]
         if pose is not None:
             self.publishers.append(rig.probe.create_publisher(Odometry, 'odom', 10))
@@ -203,7 +206,9 @@ class ObservationFeed:
             return
         self._last = time.monotonic()
         msg = DockObservation(visible=True, alpha=0.0, distance=self.distance)
-        msg.header.stamp = self.node.get_clock().now().to_msg()
+        stamp = self.node.get_clock().now().nanoseconds - self.lag_ns
+        msg.header.stamp = RosTime(nanoseconds=stamp).to_msg()
+        self.stamps.append(stamp)
         self.publishers[0].publish(msg)
         if self.pose is not None:
             self.publishers[1].publish(self.pose)
@@ -286,6 +291,34 @@ def test_the_policy_update_waits_with_the_robot_stopped(context: Context, monkey
                                           for t in trials), every=publish)
         assert rig.spin_until(lambda: (-0.1, 0.0) in sent, every=publish), 'the reset drove'
         assert at_update == [(0.0, 0.0)], at_update
+    finally:
+        rig.close()
+
+
+def test_trial_events_carry_the_stamp_of_the_observation_that_brought_them(
+        context: Context) -> None:
+    """A trial's start and end carry the stamps of the observations that brought them.
+
+    The observations are stamped 5 s behind the learner's clock (a loaded sender, or one far
+    away): the events are on the observations' clock, as the transitions are.
+    """
+    node = learner(context, algorithm='q_learning', eval_every=0, control_period_s=0.2,
+                   cmd_rate_hz=20.0, max_decision_age_s=0.5)
+    rig = Rig(context, node)
+    try:
+        trials = []
+        rig.probe.create_subscription(TrialEventMsg, 'dock/trial', trials.append, TRIAL_QOS)
+        publish = ObservationFeed(rig, lag_s=5.0)
+        assert rig.spin_until(lambda: publish.publishers[0].get_subscription_count() > 0)
+        assert rig.spin_until(lambda: node.trials.agent.steps >= 2, every=publish)
+        publish.distance = 0.1
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_DOCKED
+                                          for t in trials), every=publish)
+        assert [t.outcome for t in trials[:2]] == [TrialEventMsg.OUTCOME_STARTED,
+                                                   TrialEventMsg.OUTCOME_DOCKED]
+        stamps = [RosTime.from_msg(t.header.stamp).nanoseconds for t in trials[:2]]
+        assert set(stamps) <= set(publish.stamps), (stamps, publish.stamps[:3])
+        assert node.get_clock().now().nanoseconds - stamps[1] > 4.5e9
     finally:
         rig.close()
 
