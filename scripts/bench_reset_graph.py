@@ -46,6 +46,12 @@ STARTED, DOCKED = TrialEvent.OUTCOME_STARTED, TrialEvent.OUTCOME_DOCKED
 RESET_FAILED, INTERRUPTED = TrialEvent.OUTCOME_RESET_FAILED, TrialEvent.OUTCOME_INTERRUPTED
 
 
+def trial_ends(events: list[dict[str, Any]], interrupted: bool = True) -> list[dict[str, Any]]:
+    """The events that end a trial, in order; an interrupted trial's too unless not asked."""
+    skip = (STARTED, RESET_FAILED) + (() if interrupted else (INTERRUPTED,))
+    return [e for e in events if e['outcome'] not in skip]
+
+
 @dataclasses.dataclass
 class Session:
     """One graph's record: trial events and ground truth, in sim time."""
@@ -60,10 +66,9 @@ class Session:
         self.events.append({'trial': msg.trial, 'outcome': msg.outcome, 'stamp': stamp,
                             'learning': msg.learning, 'steps': msg.steps,
                             'reason': msg.reason})
-        block = [e for e in self.events if not e['learning']
-                 and e['outcome'] not in (STARTED, RESET_FAILED, INTERRUPTED)]
-        if msg.outcome not in (STARTED, RESET_FAILED, INTERRUPTED) and not msg.learning and (
-                len(block) % EVAL_TRIALS == 0):
+        # An evaluation block ends with every EVAL_TRIALS-th evaluation trial run to its end.
+        block = [e for e in trial_ends(self.events, interrupted=False) if not e['learning']]
+        if block and block[-1] is self.events[-1] and len(block) % EVAL_TRIALS == 0:
             last = block[-EVAL_TRIALS:]
             self.evaluations.append({
                 'learning_trials': self.learning_trials(),
@@ -85,8 +90,7 @@ class Session:
         return total
 
     def learning_trials(self) -> int:
-        return sum(1 for e in self.events if e['learning']
-                   and e['outcome'] not in (STARTED, RESET_FAILED))
+        return sum(e['learning'] for e in trial_ends(self.events))
 
 
 def run_session(algorithm: str, reset: str, seed: int, trials: int, rtf: float,
@@ -132,7 +136,7 @@ def run_session(algorithm: str, reset: str, seed: int, trials: int, rtf: float,
         probe.close()
     sim_log = (out / 'sim.log').read_text() if (out / 'sim.log').exists() else ''
     reached = next((e for e in record.evaluations if e['success'] >= TARGET), None)
-    ends = [e for e in record.events if e['outcome'] not in (STARTED, RESET_FAILED)]
+    ends = trial_ends(record.events)
     starts = {e['trial']: e for e in record.events if e['outcome'] == STARTED}
     resets = [starts[e['trial'] + 1]['stamp'] - e['stamp'] for e in ends
               if e['trial'] + 1 in starts]
