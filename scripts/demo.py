@@ -40,6 +40,16 @@ CHECK_TRIALS = 500
 """dock_sim trials of the offline check (online agent against bag_learn on the run's bag)."""
 
 
+def launch_arguments(args: argparse.Namespace, out: pathlib.Path) -> dict[str, object]:
+    """The launch file's arguments for these options, the run's files in out."""
+    launch_args = {'algorithm': args.algorithm, 'seed': args.seed, 'reset': args.reset,
+                   'checkpoint_dir': str(out / 'checkpoint'),
+                   'params_file': str(out / 'params.yaml')}
+    launch_args.update({'serial_link': str(out / 'virtual_roomba')} if args.robot == 'serial'
+                       else {'real_time_factor': args.real_time_factor})
+    return launch_args
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """The demo's options, each with its default in --help."""
     parser = argparse.ArgumentParser(
@@ -67,6 +77,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument('--robot', choices=('kinematic', 'serial'), default='kinematic',
                         help='serial: driver_node drives a virtual Roomba on a pty over the '
                         'Open Interface (real time)')
+    parser.add_argument('--reset', choices=('teleport', 'drive'), default='teleport',
+                        help='between trials: the simulator puts the robot at a new start '
+                        '(teleport), or learner_node drives it there itself as on a robot '
+                        '(drive; each reset takes some 30 simulated seconds, '
+                        'docs/unattended.md)')
     parser.add_argument('--foxglove', type=int, metavar='PORT', default=None,
                         help='also run foxglove_node, serving the graph on ws://localhost:PORT '
                         'for the Foxglove app (off by default)')
@@ -353,11 +368,7 @@ def main(argv: list[str] | None = None) -> int:
     params['/**/learner']['ros__parameters'].update(
         eval_every=args.eval_every, eval_trials=args.eval_trials, eval_first=True)
     (out / 'params.yaml').write_text(yaml.safe_dump(params))
-    launch_args = {'algorithm': args.algorithm, 'seed': args.seed,
-                   'checkpoint_dir': str(out / 'checkpoint'),
-                   'params_file': str(out / 'params.yaml')}
-    launch_args.update({'serial_link': str(out / 'virtual_roomba')} if serial else
-                       {'real_time_factor': args.real_time_factor})
+    launch_args = launch_arguments(args, out)
     topics = ['dock/observation', 'cmd_vel', 'dock/trial', 'dock/transition', 'sim/ground_truth']
     nodes = [NodeSpec('dock_sim', 'bag_record',
                       {**sim_time, 'output': str(out / 'run'), 'topics': str(topics)})]
@@ -365,6 +376,7 @@ def main(argv: list[str] | None = None) -> int:
         nodes.append(NodeSpec('dock_viz', 'foxglove_node', {**sim_time, 'port': args.foxglove}))
     pace = 'real time, through driver_node and a virtual Roomba' if serial else \
         f'{args.real_time_factor}x real time'
+    pace += ', the learner driving its resets' if args.reset == 'drive' else ''
     print(f'make demo: {args.algorithm} (seed {args.seed}) at {pace}; ROS domain {domain} '
           f'({why}); results and logs in {out}/', flush=True)
     if args.foxglove is not None:
@@ -419,7 +431,8 @@ def main(argv: list[str] | None = None) -> int:
     summary = {'algorithm': args.algorithm, 'seed': args.seed, 'target': args.target,
                'reached': reached, 'learning_trials': monitor.learning_done,
                'wall_time_s': round(wall, 1), 'real_time_factor': args.real_time_factor,
-               'robot': args.robot, 'ros_domain_id': domain, 'gif_frames': gif_frames,
+               'robot': args.robot, 'reset': args.reset, 'ros_domain_id': domain,
+               'gif_frames': gif_frames,
                'offline_check': check,
                'curve': [{'learning_trials': n, 'greedy_success': s}
                          for n, s in monitor.curve]}

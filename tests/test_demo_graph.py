@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import pytest
+import yaml
 from PIL import Image
 
 from graph_harness import ROOT
@@ -70,3 +71,35 @@ def test_demo_keeps_earlier_runs(tmp_path: pathlib.Path) -> None:
     assert demo.domain_id({}, 5)[0] == 5
     with pytest.raises(SystemExit, match='ROS_DOMAIN_ID=.abc. is not a domain id'):
         demo.domain_id({'ROS_DOMAIN_ID': 'abc'}, 5)
+
+
+@pytest.mark.parametrize('robot', ['kinematic', 'serial'])
+def test_demo_reset_drive_makes_the_learner_drive_its_resets(robot: str,
+                                                             tmp_path: pathlib.Path) -> None:
+    """--reset drive reaches the launch file, whose learner and sim then both say drive."""
+    sys.path.insert(0, str(ROOT / 'scripts'))
+    try:
+        import demo  # noqa: PLC0415 (a script, importable for its helpers)
+    finally:
+        sys.path.pop(0)
+    from dock_sim.bringup import launch_file
+    from dock_sim.launch_xml import load_launch
+    name = 'serial_sim.launch.xml' if robot == 'serial' else 'sim.launch.xml'
+    # The run's parameter file, as the demo writes it: the shipped one.
+    (tmp_path / 'params.yaml').write_text(
+        (launch_file(name).parents[1] / 'config' / 'sim.yaml').read_text())
+    for reset, learner_reset in (('drive', 'drive'), ('teleport', 'wait')):
+        args = demo.parse_args(['--robot', robot, '--reset', reset])
+        nodes = load_launch(launch_file(name), demo.launch_arguments(args, tmp_path)).nodes
+        values = {}
+        for node in nodes:
+            if node.executable in ('learner_node', 'sim_node'):
+                merged = {}
+                for path in node.param_files:
+                    merged.update(yaml.safe_load(path.read_text()).get(
+                        f'/**/{node.name}', {}).get('ros__parameters', {}))
+                merged.update(node.parameters())
+                values[node.executable] = merged.get('reset')
+        assert values == {'learner_node': learner_reset, 'sim_node': reset}, (robot, values)
+    with pytest.raises(SystemExit):
+        demo.parse_args(['--reset', 'carry'])
