@@ -85,12 +85,17 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument('--foxglove', type=int, metavar='PORT', default=None,
                         help='also run foxglove_node, serving the graph on ws://localhost:PORT '
                         'for the Foxglove app (off by default)')
-    parser.add_argument('--max-wall-s', type=float, default=600.0,
-                        help='stop after this many wall-clock seconds whatever happened')
+    parser.add_argument('--max-wall-s', type=float, default=argparse.SUPPRESS,
+                        help='stop after this many wall-clock seconds whatever happened '
+                        '(default: 600, 1800 with --reset drive, whose resets take time: '
+                        'one run reached 80%% after 10 learning trials in 662 s)')
     parser.add_argument('--out', type=pathlib.Path, default=pathlib.Path('results/demo'),
                         help='parent folder: each run writes a new folder in it, and '
                         'OUT/latest points at the newest')
-    return parser.parse_args(argv)
+    args = parser.parse_args(argv)
+    if 'max_wall_s' not in args:
+        args.max_wall_s = 1800.0 if args.reset == 'drive' else 600.0
+    return args
 
 
 def domain_id(environ: dict[str, str], chosen: int) -> tuple[int, str]:

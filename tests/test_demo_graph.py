@@ -101,5 +101,6 @@ def test_demo_reset_drive_makes_the_learner_drive_its_resets(robot: str,
                 merged.update(node.parameters())
                 values[node.executable] = merged.get('reset')
         assert values == {'learner_node': learner_reset, 'sim_node': reset}, (robot, values)
+    assert demo.parse_args(['--reset', 'drive']).max_wall_s > demo.parse_args([]).max_wall_s
     with pytest.raises(SystemExit):
         demo.parse_args(['--reset', 'carry'])
