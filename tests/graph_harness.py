@@ -19,7 +19,7 @@ import yaml
 
 from dock_sim.bringup import (executable, graph_env, launch_file, next_domain_id, Process,
                               ros_args, start_launch, stop_all)
-from dock_sim.launch_xml import find_package_share
+from dock_sim.launch_xml import find_package_share, LaunchNode
 from dock_sim.ros_probe import Probe
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -150,3 +150,16 @@ class Graph:
     def _absolute(self, topic: str) -> str:
         return topic if topic.startswith('/') else '/' + topic
 
+
+def launched_parameters(node: LaunchNode) -> dict[str, Any]:
+    """The parameters a launch file's node starts with, as ROS applies them.
+
+    Each parameter file's `/**/<name>` section in order (the sections dock_bringup's files
+    have), then the node's own `<param>` values over them.
+    """
+    values: dict[str, Any] = {}
+    for path in node.param_files:
+        values.update(yaml.safe_load(path.read_text()).get(f'/**/{node.name}', {}).get(
+            'ros__parameters', {}))
+    values.update(node.parameters())
+    return values

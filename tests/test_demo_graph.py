@@ -9,10 +9,19 @@ import subprocess
 import sys
 
 import pytest
-import yaml
 from PIL import Image
 
-from graph_harness import ROOT
+from graph_harness import launched_parameters, ROOT
+
+
+def demo_script():
+    """scripts/demo.py as a module, for its helpers."""
+    sys.path.insert(0, str(ROOT / 'scripts'))
+    try:
+        import demo  # noqa: PLC0415 (a script, importable for its helpers)
+    finally:
+        sys.path.pop(0)
+    return demo
 
 
 def test_demo_learns_to_dock_within_its_budget(tmp_path: pathlib.Path) -> None:
@@ -57,11 +66,7 @@ def test_demo_learns_to_dock_within_its_budget(tmp_path: pathlib.Path) -> None:
 
 def test_demo_keeps_earlier_runs(tmp_path: pathlib.Path) -> None:
     """A second run's folder sits beside the first; latest moves to the newest."""
-    sys.path.insert(0, str(ROOT / 'scripts'))
-    try:
-        import demo  # noqa: PLC0415 (a script, importable for its helpers)
-    finally:
-        sys.path.pop(0)
+    demo = demo_script()
     first = demo.new_run_folder(tmp_path, 'lspi', 3)
     (first / 'summary.json').write_text('{}')
     second = demo.new_run_folder(tmp_path, 'lspi', 3)
@@ -77,11 +82,7 @@ def test_demo_keeps_earlier_runs(tmp_path: pathlib.Path) -> None:
 def test_demo_reset_drive_makes_the_learner_drive_its_resets(robot: str,
                                                              tmp_path: pathlib.Path) -> None:
     """--reset drive reaches the launch file, whose learner and sim then both say drive."""
-    sys.path.insert(0, str(ROOT / 'scripts'))
-    try:
-        import demo  # noqa: PLC0415 (a script, importable for its helpers)
-    finally:
-        sys.path.pop(0)
+    demo = demo_script()
     from dock_sim.bringup import launch_file
     from dock_sim.launch_xml import load_launch
     name = 'serial_sim.launch.xml' if robot == 'serial' else 'sim.launch.xml'
@@ -91,15 +92,8 @@ def test_demo_reset_drive_makes_the_learner_drive_its_resets(robot: str,
     for reset, learner_reset in (('drive', 'drive'), ('teleport', 'wait')):
         args = demo.parse_args(['--robot', robot, '--reset', reset])
         nodes = load_launch(launch_file(name), demo.launch_arguments(args, tmp_path)).nodes
-        values = {}
-        for node in nodes:
-            if node.executable in ('learner_node', 'sim_node'):
-                merged = {}
-                for path in node.param_files:
-                    merged.update(yaml.safe_load(path.read_text()).get(
-                        f'/**/{node.name}', {}).get('ros__parameters', {}))
-                merged.update(node.parameters())
-                values[node.executable] = merged.get('reset')
+        values = {node.executable: launched_parameters(node).get('reset') for node in nodes
+                  if node.executable in ('learner_node', 'sim_node')}
         assert values == {'learner_node': learner_reset, 'sim_node': reset}, (robot, values)
     assert demo.parse_args(['--reset', 'drive']).max_wall_s > demo.parse_args([]).max_wall_s
     with pytest.raises(SystemExit):

@@ -20,7 +20,6 @@ import time
 from typing import Callable, Iterator
 
 import pytest
-import yaml
 from dock_interfaces.msg import DockObservation, Transition, TrialEvent
 from dock_learning.reset import ResetConfig
 from dock_ros.qos import TRIAL_QOS
@@ -31,7 +30,7 @@ from geometry_msgs.msg import Twist
 from rclpy.time import Time
 from std_srvs.srv import Trigger
 
-from graph_harness import Graph
+from graph_harness import Graph, launched_parameters
 
 REAL_TIME_FACTOR = 3.0
 CONTROL_PERIOD_S = 1.0
@@ -248,12 +247,7 @@ def test_the_launch_files_reset_argument_sets_the_learners_too(name: str, reset:
     """reset:=drive makes the learner drive its resets; teleport leaves it waiting."""
     learner = next(n for n in load_launch(launch_file(name), {'reset': reset}).nodes
                    if n.executable == 'learner_node')
-    values = {}
-    for path in learner.param_files:
-        values.update(yaml.safe_load(path.read_text()).get('/**/learner', {}).get(
-            'ros__parameters', {}))
-    values.update(learner.parameters())
-    assert values.get('reset') == learner_reset
+    assert launched_parameters(learner).get('reset') == learner_reset
 
 
 def test_a_session_of_three_trials_resets_itself_with_no_teleport(session: Record) -> None:

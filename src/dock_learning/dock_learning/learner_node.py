@@ -34,6 +34,7 @@ from typing import Any, Callable, Iterator
 
 import numpy as np
 import rclpy
+from builtin_interfaces.msg import Time as TimeMsg
 from dock_interfaces.msg import DockObservation, Transition as TransitionMsg, \
     TrialEvent as TrialEventMsg
 from dock_ros.geometry import yaw_from_quaternion
@@ -409,7 +410,8 @@ class LearnerNode(Node):
         else:
             self._cmd_pub.publish(twist)
 
-    def _publish(self, events: list[TrialEvent | Transition], stamp=None) -> None:
+    def _publish(self, events: list[TrialEvent | Transition],
+                 stamp: TimeMsg | None = None) -> None:
         """Publish events; trial events stamped with stamp (else this node's clock now).
 
         Events an observation brought carry its stamp, the clock of the transitions' stamps: a
