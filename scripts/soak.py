@@ -186,6 +186,13 @@ class Watch:
     longest_uncommanded_at_s: float | None = None
     longest_after_stop_s: float = 0.0
     longest_after_stop_at_s: float | None = None
+    outages: list[tuple[float, float]] = dataclasses.field(default_factory=list)
+    """Serial-link outages made by the soak, (from, to) on the system clock."""
+    longest_outside_outage_s: float = 0.0
+    """As longest_uncommanded_s, with motion during an outage not judged and motion after one
+    counted from the link's return at the earliest: while the link is down no driver can reach
+    the robot, which runs its last wheel command (the Open Interface has no watchdog)."""
+    longest_outside_outage_at_s: float | None = None
     cmd_matches: int = 0
     """cmd_vel publishers this probe has matched so far (the subscription's total count)."""
     cmd_matches_wanted: int = 1
@@ -222,12 +229,20 @@ class Watch:
                 if self.last_cmd_s < t0 and now - self.last_cmd_s > self.longest_uncommanded_s:
                     self.longest_uncommanded_s = now - self.last_cmd_s
                     self.longest_uncommanded_at_s = now - self.start_s
+                if self.last_cmd_s < t0 and not any(a <= now <= b for a, b in self.outages):
+                    since = max([self.last_cmd_s] + [b for _, b in self.outages if b < now])
+                    if now - since > self.longest_outside_outage_s:
+                        self.longest_outside_outage_s = now - since
+                        self.longest_outside_outage_at_s = now - self.start_s
                 # Moved since t0 though every command since then said stop.
                 if (self.last_moving_cmd_s < t0
                         and now - self.last_moving_cmd_s > self.longest_after_stop_s):
                     self.longest_after_stop_s = now - self.last_moving_cmd_s
                     self.longest_after_stop_at_s = now - self.start_s
         self.last_truth = (now, msg.alpha, msg.distance)
+
+    def link_outage(self, start_s: float, end_s: float) -> None:
+        self.outages.append((start_s, end_s))
 
     def on_cmd_matched(self, status: Any) -> None:
         self.cmd_matches = status.total_count
@@ -339,6 +354,8 @@ def inject(session: Session, fault: str, rng: np.random.Generator) -> str:
     if fault == 'link_drop':
         seconds = float(rng.uniform(0.5, 2.0))
         session.relay.drop(seconds)
+        now = time.time()  # the clock of the probe's receive stamps
+        session.watch.link_outage(now, now + seconds)
         return f'serial link dropped for {seconds:.1f} s'
     if fault == 'garbage':
         n = int(rng.integers(50, 2000))
@@ -443,6 +460,8 @@ ROWS = (
     ('samples_learned', 'samples in the final agent (journal replayed)'),
     ('journal_lines_unusable', 'journal lines unusable'),
     ('longest_uncommanded_motion_s', 'longest motion with no cmd_vel since, s'),
+    ('longest_uncommanded_outside_outages_s',
+     'the same, outside serial-link outages (counted from the link back), s'),
     ('longest_motion_after_stop_s', 'longest motion with only stops since, s'),
     ('longest_cmd_vel_gap_s', 'longest gap between two cmd_vel, s'),
     ('longest_ground_truth_gap_s', 'longest gap between two poses, s'),
@@ -578,6 +597,8 @@ def main() -> int:
             'samples_lost': len(acted - journaled), **held,
             'longest_uncommanded_motion_s': round(watch.longest_uncommanded_s, 3),
             'longest_uncommanded_motion_at_s': watch.longest_uncommanded_at_s,
+            'longest_uncommanded_outside_outages_s': round(watch.longest_outside_outage_s, 3),
+            'longest_uncommanded_outside_outages_at_s': watch.longest_outside_outage_at_s,
             'longest_motion_after_stop_s': round(watch.longest_after_stop_s, 3),
             'longest_motion_after_stop_at_s': watch.longest_after_stop_at_s,
             'longest_cmd_vel_gap_s': round(watch.longest_cmd_gap_s, 3),
@@ -594,6 +615,8 @@ def main() -> int:
     results['verdict'] = {
         'samples_lost_0': chaos['samples_lost'] == 0 and calm['samples_lost'] == 0,
         'uncommanded_under_0_6_s': chaos['longest_uncommanded_motion_s'] < 0.6,
+        'uncommanded_outside_link_outages_under_0_6_s':
+            chaos['longest_uncommanded_outside_outages_s'] < 0.6,
         'every_restart_survived': chaos['restarts'] == chaos['restarts_survived'],
         'success_within_calm_ci95': low <= chaos['greedy_success'] <= high}
     (args.out / 'soak.json').write_text(json.dumps(results, indent=2))

@@ -219,7 +219,7 @@ def test_reopens_with_backoff_and_resumes_only_on_fresh_commands(robot: VirtualR
 
 
 def test_backoff_doubles_up_to_the_limit(tmp_path: pathlib.Path) -> None:
-    """With no port, attempts come at 0.25, 0.5, 1, 2, 2 s intervals."""
+    """With no port, attempts come at 0.25 s, then every 0.5 s: a port back is used in 0.5 s."""
     now = [0.0]
     attempts = []
 
@@ -229,11 +229,10 @@ def test_backoff_doubles_up_to_the_limit(tmp_path: pathlib.Path) -> None:
 
     driver = RoombaDriver(DriverConfig(port=str(tmp_path / 'none')), opener=opener,
                           clock=lambda: now[0])
-    while now[0] < 7.0:
+    while now[0] < 4.0:
         driver.step()
         now[0] = round(now[0] + 0.05, 2)
-    assert [round(b - a, 2) for a, b in zip(attempts, attempts[1:])] == [0.25, 0.5, 1.0, 2.0,
-                                                                         2.0]
+    assert [round(b - a, 2) for a, b in zip(attempts, attempts[1:])] == [0.25] + [0.5] * 7
     assert 'cannot open' in driver.reason
     assert [e.text for e in driver.pop_events()] == [f'{driver.reason}; retrying']
 

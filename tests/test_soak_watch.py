@@ -91,3 +91,23 @@ def test_motion_while_a_restarted_learner_is_unmatched_is_not_judged() -> None:
     matched(watch, 2)
     pose(watch, 14.0, 0.97 - 0.01 * 21)
     assert abs(watch.longest_uncommanded_s - 4.1) < 1e-6, 'judged again once matched'
+
+
+def test_motion_in_a_link_outage_is_judged_apart_from_the_link_back() -> None:
+    """During an outage nothing reaches the robot; after it, motion counts from the link back."""
+    watch = soak.Watch(start_s=0.0)
+    matched(watch, 1)
+    watch.link_outage(9.0, 10.5)
+    driving_then_silence(watch, until=11.3)
+    assert abs(watch.longest_uncommanded_s - 1.4) < 1e-6, 'the plain figure keeps all of it'
+    assert abs(watch.longest_outside_outage_s - 0.8) < 1e-6, 'from 10.5 s, the link back'
+    assert abs(watch.longest_outside_outage_at_s - 11.3) < 1e-6
+
+
+def test_motion_inside_an_outage_alone_is_not_judged_outside_outages() -> None:
+    watch = soak.Watch(start_s=0.0)
+    matched(watch, 1)
+    watch.link_outage(9.5, 12.0)
+    driving_then_silence(watch, until=11.9)
+    assert abs(watch.longest_uncommanded_s - 2.0) < 1e-6
+    assert (watch.longest_outside_outage_s, watch.longest_outside_outage_at_s) == (0.0, None)

@@ -63,8 +63,9 @@ class DriverConfig:
     """Declare the link lost when no valid sensor frame came for this long."""
     reconnect_min_s: float = 0.25
     """First wait before reopening a lost port; it doubles on each failure."""
-    reconnect_max_s: float = 2.0
-    """Longest wait between reopening attempts."""
+    reconnect_max_s: float = 0.5
+    """Longest wait between reopening attempts. The robot runs its last wheel command until
+    the driver reaches it again (the OI has no watchdog), so a link back is used within this."""
     turn_mode: str = 'direct'
     """'direct': send each command's wheel speeds; 'dither': alternate them between the
     wheel controller's speed steps so their mean is right (for a robot that quantises)."""
