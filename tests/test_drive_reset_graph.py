@@ -7,7 +7,8 @@ record is checked for no teleport, starts of the start distribution and a journa
 the trials' samples only, then a person pauses it during a reset and resumes it. Another graph,
 run first so that the two never share the machine, covers the square (a relay between
 perception and the learner turns every observation into "not seen") once the first trial has
-ended: the reset searches a full turn, gives up and stops.
+ended: the reset searches a full turn, gives up and stops. A third, serial_sim.launch.xml with
+`reset:=drive`, resets through driver_node and the virtual Roomba, a wheel turning backwards.
 """
 
 from __future__ import annotations
@@ -27,7 +28,9 @@ from dock_sim.bringup import launch_file
 from dock_sim.launch_xml import find_package_share, load_launch
 from dock_task.starts import START_PRESETS
 from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
 from rclpy.time import Time
+from roomba_driver.kinematics import WHEELBASE_M
 from std_srvs.srv import Trigger
 
 from graph_harness import Graph, launched_parameters
@@ -212,6 +215,42 @@ def test_a_reset_that_cannot_find_the_square_gives_up_stops_and_says_why(
         'the robot stood still'
     assert record.started(2) is None
     assert 'new start at' not in record.log('sim')
+
+
+def test_resets_through_the_driver_turn_the_wheels_backwards_by_open_interface_bytes(
+        graph: Graph, tmp_path: pathlib.Path) -> None:
+    """serial_sim.launch.xml reset:=drive: the reset after trial 1 drives the virtual Roomba.
+
+    driver_node is the only writer of the virtual Roomba's port, so the robot moves only by the
+    Open Interface bytes it sends; its odometry (the virtual Roomba's encoders) shows a wheel
+    turning backwards, which no learning action makes (each drives forward at 0.1 m/s, turning
+    at 5 deg/s: both wheels forward), and trial 2 starts where the reset brought the robot.
+    """
+    record = Record(graph)
+    record.listen()
+    odometry: list[tuple[float, Odometry]] = []
+    graph.node.create_subscription(Odometry, 'odom',
+                                   lambda m: odometry.append((time.monotonic(), m)), 1000)
+    graph.launch('serial_sim.launch.xml', reset='drive', seed=1,
+                 serial_link=str(tmp_path / 'roomba'))
+    # A trial lasts at most 60 decisions of 1 s and a reset about 40 s, in real time.
+    graph.spin_until(lambda: record.ended(), 120.0, 'trial 1 ending')
+    ended_at = time.monotonic()
+    graph.spin_until(lambda: record.started(2) or record.ended({TrialEvent.OUTCOME_RESET_FAILED}),
+                     180.0, 'the reset bringing trial 2')
+    assert not record.ended({TrialEvent.OUTCOME_RESET_FAILED}), graph.logs()
+    during = [m.twist.twist for at, m in odometry if at > ended_at]
+    half = WHEELBASE_M / 2.0
+    slowest = min(min(t.linear.x - half * t.angular.z, t.linear.x + half * t.angular.z)
+                  for t in during)
+    assert slowest < -0.05, f'a wheel turned backwards during the reset ({slowest:.3f} m/s)'
+    assert {i.node_name for i in graph.node.get_publishers_info_by_topic('/odom')} == {'driver'}
+    assert 'new start at' not in record.log('sim')
+    ended, started = record.ended()[0], record.started(2)
+    assert stamp_s(started) - stamp_s(ended) > 5 * CONTROL_PERIOD_S
+    at_start = record.truth_at(stamp_s(started))
+    low, high = STARTS.start_distance_m
+    assert low - 0.15 <= at_start.distance <= high + 0.15, at_start
 
 
 @pytest.fixture(scope='module')
