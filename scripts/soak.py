@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 import yaml
 from dock_interfaces.msg import DockObservation, Transition, TrialEvent
+from dock_learning.algorithms import label
 from dock_ros.qos import TRIAL_QOS
 from geometry_msgs.msg import Twist
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -199,6 +200,10 @@ class Watch:
     """cmd_matches once the newest learner is matched (the first at the start; one more after
     each restart). Until then its commands reach the driver but not this probe, so no pose is
     judged."""
+    cmd_since_match: bool = False
+    """A command has arrived since the newest learner was matched. Until one does, the robot
+    may still run on that learner's commands from before the match, unseen here: no pose is
+    judged (the learner sends a command every 0.1 s, so this is one command period)."""
     longest_cmd_gap_s: float = 0.0
     longest_truth_gap_s: float = 0.0
     learning_transitions: set = dataclasses.field(default_factory=set)
@@ -209,6 +214,7 @@ class Watch:
         if self.last_cmd_s > -math.inf:
             self.longest_cmd_gap_s = max(self.longest_cmd_gap_s, now - self.last_cmd_s)
         self.last_cmd_s = now
+        self.cmd_since_match = True
         if msg.linear.x != 0.0 or msg.angular.z != 0.0:
             self.last_moving_cmd_s = self.last_cmd_s
 
@@ -222,7 +228,7 @@ class Watch:
         if self.last_truth is not None:
             self.longest_truth_gap_s = max(self.longest_truth_gap_s, now - self.last_truth[0])
         if (self.last_truth is not None and now >= self.judge_from_s
-                and self.cmd_matches >= self.cmd_matches_wanted):
+                and self.cmd_matches >= self.cmd_matches_wanted and self.cmd_since_match):
             t0, alpha0, distance0 = self.last_truth
             if abs(msg.distance - distance0) > 2e-4 or abs(msg.alpha - alpha0) > 2e-4:
                 # Moved since t0 with no command at all since then: measured from the newest.
@@ -245,6 +251,8 @@ class Watch:
         self.outages.append((start_s, end_s))
 
     def on_cmd_matched(self, status: Any) -> None:
+        if self.cmd_matches < self.cmd_matches_wanted <= status.total_count:
+            self.cmd_since_match = False
         self.cmd_matches = status.total_count
 
     def learner_restarted(self) -> None:
@@ -501,6 +509,7 @@ def write_table(results: dict[str, Any], doc: pathlib.Path) -> None:
     begin, end = text.index(TABLE_BEGIN) + len(TABLE_BEGIN), text.index(TABLE_END)
     load = results['load_average']
     block = (f"\n`{results['command']}` on {results['date']} (commit {results['commit']}), "
+             f"learner {label(results['algorithm'])}, "
              f"seed {results['seed']}, {results['trials']} learning trials per session, a "
              f"fault every {results['fault_every_s']} s on average, {results['eval_trials']} "
              f"greedy trials each; {results['wall_s']:.0f} s of wall time, load average "
@@ -580,7 +589,8 @@ def main() -> int:
         for session in sessions.values():
             session.close()
     results = {'command': 'scripts/soak.py ' + ' '.join(sys.argv[1:]), 'date': date,
-               'commit': _commit(), 'seed': args.seed, 'trials': args.trials,
+               'commit': _commit(), 'algorithm': args.algorithm, 'seed': args.seed,
+               'trials': args.trials,
                'fault_every_s': args.fault_every_s, 'eval_trials': args.eval_trials,
                'wall_s': round(time.monotonic() - start, 1),
                'load_average': {'mean': float(np.mean(loads)), 'max': float(np.max(loads))},

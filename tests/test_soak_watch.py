@@ -2,7 +2,7 @@
 
 A pose that moved with no command since the previous one counts from the newest command; while
 a restarted learner is not yet matched by the probe, its commands reach the driver unseen here,
-so no pose is judged until the match.
+so no pose is judged until the match and the first command heard after it.
 """
 
 from __future__ import annotations
@@ -90,7 +90,12 @@ def test_motion_while_a_restarted_learner_is_unmatched_is_not_judged() -> None:
     assert abs(watch.longest_uncommanded_s - 0.4) < 1e-6, 'nothing judged before the match'
     matched(watch, 2)
     pose(watch, 14.0, 0.97 - 0.01 * 21)
-    assert abs(watch.longest_uncommanded_s - 4.1) < 1e-6, 'judged again once matched'
+    assert abs(watch.longest_uncommanded_s - 0.4) < 1e-6, \
+        'matched, but no command of the new learner yet: its earlier ones may still drive'
+    command(watch, 14.05, 0.1)
+    for i in range(141, 150):
+        pose(watch, i * 0.1, 0.97 - 0.01 * (i - 120))
+    assert abs(watch.longest_uncommanded_s - 0.85) < 1e-6, 'judged from its first command on'
 
 
 def test_motion_in_a_link_outage_is_judged_apart_from_the_link_back() -> None:
