@@ -533,7 +533,11 @@ def main() -> int:
     parser.add_argument('--seed', type=int, default=0, help='seed of the sessions and faults')
     parser.add_argument('--fault-every-s', type=float, default=20.0,
                         help='mean seconds between faults (default: 20)')
-    parser.add_argument('--algorithm', default='lspi_plus', help='learner (default: lspi_plus)')
+    # The known-task learner by default: the paper's-information LSPI+ ends some sessions
+    # never docking whatever the faults (docs/reliability.md), which would make the comparison
+    # of the two sessions' success a draw of its exploration, not a test of the faults.
+    parser.add_argument('--algorithm', default='lspi_plus_known_task',
+                        help='learner (default: lspi_plus_known_task)')
     parser.add_argument('--max-wall-s', type=float, default=3600.0,
                         help='give up after this long (default: 3600)')
     parser.add_argument('--eval-trials', type=int, default=500,
@@ -559,6 +563,7 @@ def main() -> int:
     log = []
     loads = []
     date = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
+    commit = _commit()  # of the code that runs, before anything is committed during the soak
     start = time.monotonic()
     for session in sessions.values():
         session.watch.start_s = time.time()
@@ -589,7 +594,7 @@ def main() -> int:
         for session in sessions.values():
             session.close()
     results = {'command': 'scripts/soak.py ' + ' '.join(sys.argv[1:]), 'date': date,
-               'commit': _commit(), 'algorithm': args.algorithm, 'seed': args.seed,
+               'commit': commit, 'algorithm': args.algorithm, 'seed': args.seed,
                'trials': args.trials,
                'fault_every_s': args.fault_every_s, 'eval_trials': args.eval_trials,
                'wall_s': round(time.monotonic() - start, 1),
