@@ -1,11 +1,11 @@
 """Run parts of the node graph as real processes and watch them over DDS.
 
-A `Graph` owns a ROS domain of its own (so concurrent graphs never hear each other), starts
-executables from `install/<pkg>/lib/<pkg>/` the way `ros2 run` would (with dock_sim.bringup,
-which `make demo` uses too), and carries a probe node in the test process that waits for
-topics, collects messages and publishes. `close()` always stops and reaps every process it
-started, with its children: SIGINT first (the clean shutdown a user's Ctrl-C gives), then
-SIGTERM, then SIGKILL.
+A `Graph` owns a ROS domain of its own, claimed machine-wide (so concurrent graphs, of this
+process or another, never hear each other), starts executables from `install/<pkg>/lib/<pkg>/`
+the way `ros2 run` would (with dock_sim.bringup, which `make demo` uses too), and carries a
+probe node in the test process that waits for topics, collects messages and publishes.
+`close()` always stops and reaps every process it started, with its children: SIGINT first
+(the clean shutdown a user's Ctrl-C gives), then SIGTERM, then SIGKILL.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from rclpy.qos import QoSProfile
 import yaml
 
 from dock_sim.bringup import (executable, graph_env, launch_file, next_domain_id, Process,
-                              ros_args, start_launch, stop_all)
+                              release_domain_id, ros_args, start_launch, stop_all)
 from dock_sim.launch_xml import find_package_share, LaunchNode
 from dock_sim.ros_probe import Probe
 
@@ -146,6 +146,7 @@ class Graph:
         """Stop and reap every process, then shut the probe down."""
         stop_all(self.processes)
         self.probe.close()
+        release_domain_id(self.domain_id)
 
     def _absolute(self, topic: str) -> str:
         return topic if topic.startswith('/') else '/' + topic

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import pathlib
 import signal
+import subprocess
+import sys
 
 import pytest
 import yaml
 
 from dock_interfaces.msg import DockObservation
-from dock_sim.bringup import BringupError, executable
+from dock_sim.bringup import BringupError, executable, next_domain_id, release_domain_id
 from dock_sim.launch_xml import find_package_share
 from graph_harness import Graph, GraphError, ROOT
 
@@ -43,6 +45,33 @@ def test_graphs_get_distinct_domains(tmp_path: pathlib.Path) -> None:
     finally:
         first.close()
         second.close()
+
+
+def test_a_domain_another_process_holds_is_never_given_until_it_is_released() -> None:
+    """Domain ids are claimed machine-wide: a benchmark's graph and a test's never share one.
+
+    This process claims every id left (for a moment: another graph starting on the machine
+    right then would be refused), then the holder's id once the holder has died.
+    """
+    holder = subprocess.Popen(
+        [sys.executable, '-c', 'import time; from dock_sim.bringup import next_domain_id; '
+         'print(next_domain_id(), flush=True); time.sleep(60)'], stdout=subprocess.PIPE,
+        text=True)
+    mine: list[int] = []
+    try:
+        held = int(holder.stdout.readline())
+        with pytest.raises(BringupError, match='every ROS domain id 1-101 is held'):
+            for _ in range(102):
+                mine.append(next_domain_id())
+        assert held not in mine and len(set(mine)) == len(mine)
+        holder.kill()
+        holder.wait(10.0)
+        mine.append(next_domain_id())
+        assert mine[-1] == held, 'the only free id, once its holder has gone'
+    finally:
+        holder.kill()
+        for domain in mine:
+            release_domain_id(domain)
 
 
 def test_wait_for_missing_topic_fails_clearly(graph: Graph) -> None:

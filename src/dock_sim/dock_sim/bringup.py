@@ -10,11 +10,13 @@ describes (read by dock_sim.launch_xml). `make demo` and the graph tests start g
 
 from __future__ import annotations
 
+import fcntl
 import itertools
 import os
 import pathlib
 import signal
 import subprocess
+import tempfile
 import time
 from typing import Any, Collection, Mapping, NamedTuple, Sequence
 
@@ -23,11 +25,16 @@ import yaml
 from dock_sim.launch_xml import find_package_share, LaunchError, load_launch
 
 __all__ = ['BringupError', 'NodeSpec', 'Process', 'executable', 'exit_on_signals', 'graph_env',
-           'launch_file', 'next_domain_id', 'ros_args', 'start_launch', 'start_nodes',
-           'stop_all']
+           'launch_file', 'next_domain_id', 'release_domain_id', 'ros_args', 'start_launch',
+           'start_nodes', 'stop_all']
 
 # Fast DDS derives its ports from the domain id; 1..101 stays below Linux's ephemeral ports.
 _DOMAIN_IDS = itertools.cycle([1 + (os.getpid() + i) % 101 for i in range(101)])
+DOMAIN_LOCKS = pathlib.Path(tempfile.gettempdir()) / 'dock_ros_domains'
+"""One lock file per domain id: a graph's domain is claimed machine-wide while it runs, so two
+processes (a benchmark and a test run from another checkout, say) never share one."""
+_claimed: dict[int, int] = {}
+"""Domain ids this process holds, with the descriptor of each one's locked file."""
 
 
 class NodeSpec(NamedTuple):
@@ -59,8 +66,36 @@ def exit_on_signals() -> None:
 
 
 def next_domain_id() -> int:
-    """A ROS domain id for a new graph, distinct from the previous ones of this process."""
-    return next(_DOMAIN_IDS)
+    """A ROS domain id for a new graph, held by no other graph on this machine.
+
+    It is claimed (an exclusive lock on its file in DOMAIN_LOCKS) until `release_domain_id` or
+    the end of this process; ids are tried in turn, so this process does not reuse one soon.
+    """
+    DOMAIN_LOCKS.mkdir(exist_ok=True)
+    for _ in range(101):
+        domain = next(_DOMAIN_IDS)
+        if domain in _claimed:
+            continue
+        try:
+            fd = os.open(DOMAIN_LOCKS / f'{domain}.lock', os.O_CREAT | os.O_RDWR, 0o666)
+        except OSError:
+            continue  # another user's lock file: taken as held
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            continue
+        _claimed[domain] = fd
+        return domain
+    raise BringupError(f'every ROS domain id 1-101 is held by a graph on this machine '
+                       f'(lock files in {DOMAIN_LOCKS})')
+
+
+def release_domain_id(domain: int) -> None:
+    """Give back a domain id next_domain_id claimed (its graph has stopped)."""
+    fd = _claimed.pop(domain, None)
+    if fd is not None:
+        os.close(fd)
 
 
 def executable(package: str, name: str) -> pathlib.Path:
