@@ -231,15 +231,17 @@ class Watch:
                 and self.cmd_matches >= self.cmd_matches_wanted and self.cmd_since_match):
             t0, alpha0, distance0 = self.last_truth
             if abs(msg.distance - distance0) > 2e-4 or abs(msg.alpha - alpha0) > 2e-4:
-                # Moved since t0 with no command at all since then: measured from the newest.
-                if self.last_cmd_s < t0 and now - self.last_cmd_s > self.longest_uncommanded_s:
-                    self.longest_uncommanded_s = now - self.last_cmd_s
-                    self.longest_uncommanded_at_s = now - self.start_s
-                if self.last_cmd_s < t0 and not any(a <= now <= b for a, b in self.outages):
-                    since = max([self.last_cmd_s] + [b for _, b in self.outages if b < now])
-                    if now - since > self.longest_outside_outage_s:
-                        self.longest_outside_outage_s = now - since
-                        self.longest_outside_outage_at_s = now - self.start_s
+                # Moved since t0 with no command at all since then: measured from the newest,
+                # and apart, outside outages from the newest of it and the link's return.
+                if self.last_cmd_s < t0:
+                    if now - self.last_cmd_s > self.longest_uncommanded_s:
+                        self.longest_uncommanded_s = now - self.last_cmd_s
+                        self.longest_uncommanded_at_s = now - self.start_s
+                    if not any(a <= now <= b for a, b in self.outages):
+                        since = max([self.last_cmd_s] + [b for _, b in self.outages if b < now])
+                        if now - since > self.longest_outside_outage_s:
+                            self.longest_outside_outage_s = now - since
+                            self.longest_outside_outage_at_s = now - self.start_s
                 # Moved since t0 though every command since then said stop.
                 if (self.last_moving_cmd_s < t0
                         and now - self.last_moving_cmd_s > self.longest_after_stop_s):
