@@ -107,6 +107,21 @@ class Graph:
 
         self.spin_until(published, timeout_s, f'publishers on {wanted}')
 
+    def publisher_nodes(self, topic: str, timeout_s: float = 15.0) -> set[str]:
+        """The names of the nodes publishing on topic, once discovery has named every one.
+
+        A publisher's endpoint can be discovered before its participant's node names are
+        (they travel on ros_discovery_info); until then it reports _NODE_NAME_UNKNOWN_.
+        """
+        absolute = self._absolute(topic)
+
+        def named() -> bool:
+            infos = self.node.get_publishers_info_by_topic(absolute)
+            return bool(infos) and all(i.node_name != '_NODE_NAME_UNKNOWN_' for i in infos)
+
+        self.spin_until(named, timeout_s, f'the names of the publishers on {absolute}')
+        return {i.node_name for i in self.node.get_publishers_info_by_topic(absolute)}
+
     def subscribe(self, topic: str, msg_type: Any, qos: QoSProfile | int = 10,
                   raw: bool = False) -> list[Any]:
         """Subscribe now; return the list that received messages (or raw CDR) go to."""

@@ -244,7 +244,7 @@ def test_resets_through_the_driver_turn_the_wheels_backwards_by_open_interface_b
     slowest = min(min(t.linear.x - half * t.angular.z, t.linear.x + half * t.angular.z)
                   for t in during)
     assert slowest < -0.05, f'a wheel turned backwards during the reset ({slowest:.3f} m/s)'
-    assert {i.node_name for i in graph.node.get_publishers_info_by_topic('/odom')} == {'driver'}
+    assert graph.publisher_nodes('odom') == {'driver'}
     assert 'new start at' not in record.log('sim')
     ended, started = record.ended()[0], record.started(2)
     assert stamp_s(started) - stamp_s(ended) > 5 * CONTROL_PERIOD_S

@@ -54,7 +54,7 @@ def test_serial_sim_launch_file_drives_the_virtual_roomba_through_the_driver(
     odometry = graph.subscribe('odom', Odometry)
     graph.spin_until(lambda: any(t.outcome == TrialEvent.OUTCOME_STARTED for t in trials)
                      and odometry, 60.0, 'a trial started, with odometry')
-    assert {i.node_name for i in graph.node.get_publishers_info_by_topic('/odom')} == {'driver'}
+    assert graph.publisher_nodes('odom') == {'driver'}
     start, truth = odometry[-1].pose.pose.position, latest_truth(graph)
 
     def travelled() -> float:
