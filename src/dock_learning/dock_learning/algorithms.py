@@ -22,10 +22,10 @@ __all__ = ['ALGORITHMS', 'LABELS', 'PAPER_ALGORITHMS', 'TABULAR_ALGORITHMS', 'la
 ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
     # The paper's information: learns the rewards and the dynamics (never given the reward
     # function). It explores by acting on a bootstrap resample's model alone (no epsilon),
-    # re-planned after every trial up to 50 as the paper's LSPI+ does after every trial;
-    # greedy() credits a docking only within 0.03 of where one was seen (docs/algorithms.md).
+    # drawn anew after every trial up to 50: each resample is another guess of where docking
+    # lies (docs/results.md measures both choices).
     'lspi_plus': (ModelLspiPlus, ModelLspiPlusConfig(
-        known_rewards=False, bootstrap=True, epsilon=0.0, dense_trials=50, success_reach=0.03)),
+        known_rewards=False, bootstrap=True, epsilon=0.0, dense_trials=50)),
     # Knows the task: plans with the env's declared reward function, learns the dynamics only.
     'lspi_plus_known_task': (ModelLspiPlus, ModelLspiPlusConfig()),
     # Indicators of Table IV's bins (alpha = 0 an edge) and of the square's side per distance

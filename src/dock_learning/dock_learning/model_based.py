@@ -86,10 +86,6 @@ class ModelLspiPlusConfig:
     outcome_raster: tuple[int, ...] = (161, 151)
     """With learned outcomes: points per dimension of the raster on which the nearest real
     landing is looked up (1 deg x 0.02 m on the dock's box)."""
-    success_reach: float | None = None
-    """With learned outcomes, in the model greedy() plans with: a landing better than the worst
-    ending seen (a docking) judges only the points within this distance of it (in the unit
-    box); farther ones take the nearest other landing. None: every point its nearest landing."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.gamma < 1:
@@ -103,8 +99,6 @@ class ModelLspiPlusConfig:
             raise ConfigError(f'dynamics must be local_linear or mean, got {self.dynamics!r}')
         if self.event_substeps < 1 or self.linear_ridge < 0:
             raise ConfigError('event_substeps must be >= 1 and linear_ridge >= 0')
-        if self.success_reach is not None and not self.success_reach > 0:
-            raise ConfigError(f'success_reach must be > 0 or None, got {self.success_reach}')
         if min(self.grid_points) < 2 or min(self.outcome_raster) < 2:
             raise ConfigError(f'grid_points and outcome_raster must be >= 2 each, got '
                               f'{self.grid_points} and {self.outcome_raster}')
@@ -230,57 +224,39 @@ class LandingMap:
     """
 
     def __init__(self, landings: np.ndarray, rewards: np.ndarray, absorbing: np.ndarray,
-                 shape: tuple[int, ...], reach: float | None = None) -> None:
+                 shape: tuple[int, ...]) -> None:
         axes = [np.linspace(0.0, 1.0, p) for p in shape]
         self.raster = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing='ij')], axis=1)
         # Real endings lie just outside the box when the robot left it: clip them onto it.
         self.landings = np.clip(landings, 0.0, 1.0)
         self.rewards, self.absorbing = rewards, absorbing
-        self.reach = reach
-        ends = rewards[absorbing]
-        self.good = absorbing & (rewards > ends.min()) if ends.size else np.zeros_like(absorbing)
-        self.distance, nearest = kd_tree(self.landings).query(self.raster)
+        _, nearest = kd_tree(self.landings).query(self.raster)
         self.shape = np.array(shape)
         self.strides = [float(np.prod(shape[j + 1:])) for j in range(len(shape))]
-        self.nearest_all = nearest  # before the reach: what a resample starts from
-        self.look_up(nearest, np.ones(len(self.landings), dtype=bool))
+        self.look_up(nearest)
 
-    def look_up(self, nearest: np.ndarray, chosen: np.ndarray) -> None:
-        """Judge each raster point by the landing nearest[point], among the chosen ones.
-
-        With a reach, a landing better than the worst ending seen judges only the raster
-        points within reach of it; farther ones take the nearest chosen landing that is not.
-        """
-        self.nearest = nearest.copy()
-        if self.reach is not None:
-            far = np.flatnonzero(self.good[nearest] & (self.distance > self.reach))
-            others = np.flatnonzero(chosen & ~self.good)
-            if far.size and others.size:
-                _, j = kd_tree(self.landings[others]).query(self.raster[far])
-                self.nearest[far] = others[j]
-        self.reward, self.end = self.rewards[self.nearest], self.absorbing[self.nearest]
+    def look_up(self, nearest: np.ndarray) -> None:
+        """Judge each raster point by the landing nearest[point]."""
+        self.nearest = nearest
+        self.reward, self.end = self.rewards[nearest], self.absorbing[nearest]
 
     def resample(self, rows: np.ndarray) -> LandingMap:
         """The map of the landings rows selects (with repetition), from this one.
 
-        It equals LandingMap(landings[rows], rewards[rows], absorbing[rows], shape, reach) (with
-        the good endings those of this map): a raster point whose nearest landing is selected
-        keeps it, only the others are looked up again, among the selected landings (a resample
-        leaves out about a third of them).
+        It equals LandingMap(landings[rows], rewards[rows], absorbing[rows], shape): a raster
+        point whose nearest landing is selected keeps it, only the others are looked up again,
+        among the selected landings (a resample leaves out about a third of them).
         """
         chosen = np.zeros(len(self.landings), dtype=bool)
         chosen[rows] = True
         kept = np.flatnonzero(chosen)
-        nearest = self.nearest_all.copy()
-        distance = self.distance.copy()
+        nearest = self.nearest.copy()
         lost = np.flatnonzero(~chosen[nearest])
         if lost.size:
-            distance[lost], j = kd_tree(self.landings[kept]).query(self.raster[lost])
+            _, j = kd_tree(self.landings[kept]).query(self.raster[lost])
             nearest[lost] = kept[j]
         out = copy.copy(self)
-        out.distance = distance
-        out.nearest_all = nearest
-        out.look_up(nearest, chosen)
+        out.look_up(nearest)
         return out
 
     def __call__(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -481,26 +457,20 @@ class ModelLspiPlus(Agent):
         return (np.array(reward, dtype=float).reshape(len(points)),
                 np.array(terminated, dtype=bool).reshape(len(points)))
 
-    def landing_map(self, reach: float | None = None) -> LandingMap:
-        """The LandingMap of every transition's landing (scaled), good endings within reach."""
+    def landing_map(self) -> LandingMap:
+        """The LandingMap of every transition's landing (scaled)."""
         s = self.samples
         return LandingMap(self.scale(s.view('s_next')), s.view('r'), s.view('absorbing'),
-                          self.config.outcome_raster, reach)
+                          self.config.outcome_raster)
 
     def plan(self) -> None:
         """Solve the model of all transitions for greedy(); a resample's for act()."""
-        learned = self.reward_model is None
-        reach = self.config.success_reach
-        landings = self.landing_map(reach) if learned else None
+        landings = None if self.reward_model is not None else self.landing_map()
         self.v, self.q = self.solve(self.model(landings=landings), self.v)
         bootstrap = self.config.bootstrap
         if bootstrap is None:
-            bootstrap = learned
+            bootstrap = self.reward_model is None
         if bootstrap:
-            # Acting keeps every docking's whole neighbourhood (optimism where greedy() is
-            # cautious): a resample that moves the edge sends the robot to try beyond it.
-            if learned and reach is not None:
-                landings = self.landing_map()
             rows = self.rng.integers(0, self.samples.n, self.samples.n)
             self.v_act, self.q_act = self.solve(self.model(rows, landings), self.v_act)
         else:

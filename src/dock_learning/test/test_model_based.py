@@ -360,38 +360,3 @@ def test_a_resampled_landing_map_is_the_map_of_the_resample() -> None:
     assert not np.array_equal(resampled.reward, full.reward)
     np.testing.assert_array_equal(resampled.reward, direct.reward)
     np.testing.assert_array_equal(resampled.end, direct.end)
-
-
-@pytest.mark.parametrize('resample', [False, True])
-def test_a_docking_judges_only_the_points_within_its_reach(resample: bool) -> None:
-    """success_reach: beyond it a point takes the nearest landing that is not a good ending."""
-    rng = np.random.default_rng(5)
-    landings = rng.random((80, 2))
-    ends = rng.random(80) < 0.6
-    # Endings dock (+100) or fail (-50); a step that does not end costs 1.
-    rewards = np.where(ends, np.where(rng.random(80) < 0.3, 100.0, -50.0), -1.0)
-    reach, shape = 0.08, (41, 31)
-    rows = rng.integers(0, 80, 80) if resample else np.arange(80)
-    full = LandingMap(landings, rewards, ends, shape, reach)
-    landing_map = full.resample(rows) if resample else full
-    points = np.stack(np.meshgrid(np.linspace(0, 1, shape[0]), np.linspace(0, 1, shape[1]),
-                                  indexing='ij'), axis=-1).reshape(-1, 2)
-    kept = np.unique(rows)
-    good = ends & (rewards == 100.0)
-    distance = np.linalg.norm(points[:, None] - landings[None, kept], axis=2)
-    nearest = kept[np.argmin(distance, axis=1)]
-    others = kept[~good[kept]]
-    far = good[nearest] & (distance.min(axis=1) > reach)
-    beyond = others[np.argmin(np.linalg.norm(points[:, None] - landings[None, others], axis=2),
-                              axis=1)]
-    expected = np.where(far, beyond, nearest)
-    assert far.any() and (good[expected]).any()
-    reward, end = landing_map(points)
-    np.testing.assert_array_equal(reward, rewards[expected])
-    np.testing.assert_array_equal(end, ends[expected])
-
-
-def test_success_reach_must_be_positive() -> None:
-    """A reach of 0 or less would credit no docking at all: refused."""
-    with pytest.raises(ConfigError, match='success_reach must be > 0'):
-        make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(0), success_reach=0.0)
