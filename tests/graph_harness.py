@@ -114,13 +114,15 @@ class Graph:
         (they travel on ros_discovery_info); until then it reports _NODE_NAME_UNKNOWN_.
         """
         absolute = self._absolute(topic)
+        names: set[str] = set()
 
         def named() -> bool:
-            infos = self.node.get_publishers_info_by_topic(absolute)
-            return bool(infos) and all(i.node_name != '_NODE_NAME_UNKNOWN_' for i in infos)
+            names.clear()
+            names.update(i.node_name for i in self.node.get_publishers_info_by_topic(absolute))
+            return bool(names) and '_NODE_NAME_UNKNOWN_' not in names
 
         self.spin_until(named, timeout_s, f'the names of the publishers on {absolute}')
-        return {i.node_name for i in self.node.get_publishers_info_by_topic(absolute)}
+        return names
 
     def subscribe(self, topic: str, msg_type: Any, qos: QoSProfile | int = 10,
                   raw: bool = False) -> list[Any]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import pathlib
@@ -14,24 +15,13 @@ from PIL import Image
 from graph_harness import launched_parameters, ROOT
 
 
-def demo_script():
-    """scripts/demo.py as a module, for its helpers."""
+def script(name: str):
+    """scripts/<name>.py as a module, for its helpers."""
     sys.path.insert(0, str(ROOT / 'scripts'))
     try:
-        import demo  # noqa: PLC0415 (a script, importable for its helpers)
+        return importlib.import_module(name)
     finally:
         sys.path.pop(0)
-    return demo
-
-
-def wilson_interval(p: float, n: int) -> tuple[float, float]:
-    """scripts/soak.py's 95% Wilson interval of a success fraction p over n trials."""
-    sys.path.insert(0, str(ROOT / 'scripts'))
-    try:
-        import soak  # noqa: PLC0415 (a script, importable for its helpers)
-    finally:
-        sys.path.pop(0)
-    return soak.wilson(p, n)
 
 
 def test_demo_learns_to_dock_within_its_budget(tmp_path: pathlib.Path) -> None:
@@ -65,7 +55,7 @@ def test_demo_learns_to_dock_within_its_budget(tmp_path: pathlib.Path) -> None:
     assert check['bag_learning_trials'] == summary['learning_trials'], \
         'every learning trial of the run is in its bag'
     stopped_at = summary['curve'][-1]['greedy_success']
-    low, _ = wilson_interval(stopped_at, 10)
+    low, _ = script('soak').wilson(stopped_at, 10)
     assert check['online_greedy_success'] >= low, (check, stopped_at, low)
     assert check['bag_learn_greedy_success'] >= 0.9 * check['online_greedy_success'], check
     assert 'bag_learn on this run' in result.stdout
@@ -80,7 +70,7 @@ def test_demo_learns_to_dock_within_its_budget(tmp_path: pathlib.Path) -> None:
 
 def test_demo_keeps_earlier_runs(tmp_path: pathlib.Path) -> None:
     """A second run's folder sits beside the first; latest moves to the newest."""
-    demo = demo_script()
+    demo = script('demo')
     first = demo.new_run_folder(tmp_path, 'lspi', 3)
     (first / 'summary.json').write_text('{}')
     second = demo.new_run_folder(tmp_path, 'lspi', 3)
@@ -96,7 +86,7 @@ def test_demo_keeps_earlier_runs(tmp_path: pathlib.Path) -> None:
 def test_demo_reset_drive_makes_the_learner_drive_its_resets(robot: str,
                                                              tmp_path: pathlib.Path) -> None:
     """--reset drive reaches the launch file, whose learner and sim then both say drive."""
-    demo = demo_script()
+    demo = script('demo')
     from dock_sim.bringup import launch_file
     from dock_sim.launch_xml import load_launch
     name = 'serial_sim.launch.xml' if robot == 'serial' else 'sim.launch.xml'
