@@ -2,6 +2,9 @@
 
 Each session is the shipped simulated graph (sim_node, perception_node, learner_node over DDS,
 from dock_bringup's sim.launch.xml with its sim.yaml) at `--real-time-factor` (1: real time),
+or with `--robot serial` serial_sim.launch.xml (driver_node drives sim_node's virtual Roomba
+with Open Interface bytes over a pseudo-terminal, in real time: the virtual Roomba runs on the
+wall clock),
 with `reset:=drive` (the robot drives itself to every start; the wall solid) or
 `reset:=teleport` (sim_node puts it at a new start), and 20 greedy evaluation trials after every
 5 learning trials. A session ends at the first evaluation of 90% or after `--trials` learning
@@ -13,8 +16,9 @@ Measured per session, in robot (simulated) time: the minutes until an evaluation
 session without evaluations would take: the paper's measure, 29 minutes for its 28 trials);
 each reset's time (a trial's end to the next start); the reached starts (true distance and
 bearing at each start, against the start distribution); RESET_FAILED events (each would need a
-person) and teleports. Prints a Markdown table, writes results/bench/reset_graph.json and, with
---docs, the table into docs/unattended.md between its `bench_reset graph` markers.
+person) and teleports. Prints a Markdown table, writes results/bench/reset_graph.json
+(reset_graph_serial.json) and, with --docs, the table into docs/unattended.md between its
+`bench_reset graph` (`bench_reset graph serial`) markers.
 """
 
 from __future__ import annotations
@@ -44,6 +48,10 @@ EVAL_EVERY, EVAL_TRIALS = 5, 20
 TARGET = 0.9
 STARTED, DOCKED = TrialEvent.OUTCOME_STARTED, TrialEvent.OUTCOME_DOCKED
 RESET_FAILED, INTERRUPTED = TrialEvent.OUTCOME_RESET_FAILED, TrialEvent.OUTCOME_INTERRUPTED
+LAUNCH = {'sim': 'sim.launch.xml', 'serial': 'serial_sim.launch.xml'}
+"""The graph of each --robot: the simulated robot, or the virtual Roomba through driver_node."""
+NAME = {'sim': 'graph', 'serial': 'graph serial'}
+"""The run's name per --robot: its JSON (spaces as underscores) and its docs markers."""
 
 
 def trial_ends(events: list[dict[str, Any]], interrupted: bool = True) -> list[dict[str, Any]]:
@@ -93,7 +101,7 @@ class Session:
         return sum(e['learning'] for e in trial_ends(self.events))
 
 
-def run_session(algorithm: str, reset: str, seed: int, trials: int, rtf: float,
+def run_session(algorithm: str, reset: str, seed: int, trials: int, rtf: float, robot: str,
                 domain: int, out: pathlib.Path, max_wall_s: float) -> dict[str, Any]:
     """One graph until 90% or `trials` learning trials; what it measured."""
     from dock_interfaces.msg import DockObservation
@@ -102,7 +110,7 @@ def run_session(algorithm: str, reset: str, seed: int, trials: int, rtf: float,
     from dock_sim.ros_probe import Probe
 
     out.mkdir(parents=True, exist_ok=True)
-    launch = launch_file('sim.launch.xml')
+    launch = launch_file(LAUNCH[robot])
     params = yaml.safe_load((launch.parents[1] / 'config' / 'sim.yaml').read_text())
     params['/**/learner']['ros__parameters'].update(eval_every=EVAL_EVERY,
                                                     eval_trials=EVAL_TRIALS)
@@ -111,10 +119,14 @@ def run_session(algorithm: str, reset: str, seed: int, trials: int, rtf: float,
     probe = Probe(domain, 'bench_reset_graph', use_sim_time=True)
     probe.node.create_subscription(TrialEvent, 'dock/trial', record.on_trial, TRIAL_QOS)
     probe.node.create_subscription(DockObservation, 'sim/ground_truth', record.on_truth, 100)
-    processes, _ = start_launch(launch, {
-        'algorithm': algorithm, 'seed': seed, 'reset': reset, 'real_time_factor': rtf,
-        'checkpoint_dir': str(out / 'checkpoint'), 'params_file': str(out / 'params.yaml')},
-        graph_env(domain), out)
+    args = {'algorithm': algorithm, 'seed': seed, 'reset': reset,
+            'checkpoint_dir': str(out / 'checkpoint'), 'params_file': str(out / 'params.yaml')}
+    if robot == 'serial':
+        (out / 'virtual_roomba').unlink(missing_ok=True)
+        args['serial_link'] = str(out / 'virtual_roomba')
+    else:
+        args['real_time_factor'] = rtf
+    processes, _ = start_launch(launch, args, graph_env(domain), out)
     start = time.monotonic()
     why = 'the wall-clock limit'
     try:
@@ -143,7 +155,8 @@ def run_session(algorithm: str, reset: str, seed: int, trials: int, rtf: float,
     truth = np.array(record.truth) if record.truth else np.zeros((0, 3))
     at_start = [truth[np.argmin(np.abs(truth[:, 0] - s['stamp']))] for s in starts.values()
                 if truth.size]
-    return {'algorithm': algorithm, 'reset': reset, 'seed': seed, 'real_time_factor': rtf,
+    return {'algorithm': algorithm, 'reset': reset, 'seed': seed, 'robot': robot,
+            'real_time_factor': rtf,
             'stopped_at': why, 'wall_s': time.monotonic() - start,
             'robot_s': record.truth[-1][0] if record.truth else 0.0,
             'to_90_robot_s': reached and reached['robot_s'],
@@ -189,7 +202,8 @@ HEADER = ['learner', 'reset', 'seed', 'robot min to 90%', 'learning robot min to
 
 
 def render(results: dict[str, Any]) -> str:
-    return table(f"sim.launch.xml at real_time_factor {results['real_time_factor']:g}, "
+    robot = results.get('robot', 'sim')
+    return table(f"{LAUNCH[robot]} at real_time_factor {results['real_time_factor']:g}, "
                  f"start preset wide, until {TARGET:.0%} or {results['trials']} learning "
                  'trials', HEADER, [row(s) for s in results['sessions']])
 
@@ -202,7 +216,11 @@ def main() -> None:
                         'teleport')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--trials', type=int, default=30, help='learning trials at most')
-    parser.add_argument('--real-time-factor', type=float, default=1.0)
+    parser.add_argument('--real-time-factor', type=float, default=1.0,
+                        help='with --robot sim (the virtual Roomba runs in real time)')
+    parser.add_argument('--robot', choices=sorted(LAUNCH), default='sim',
+                        help='sim: sim.launch.xml; serial: serial_sim.launch.xml, the virtual '
+                        'Roomba through driver_node')
     parser.add_argument('--jobs', type=int, default=2, help='sessions run at once')
     parser.add_argument('--max-wall-s', type=float, default=7200.0,
                         help='a session stops after this long whatever happened')
@@ -215,21 +233,23 @@ def main() -> None:
         results = json.loads(pathlib.Path(args.table).read_text())['results']
     else:
         from dock_sim.bringup import next_domain_id
-        out = OUT / 'reset_graph'
-        tasks = [(algorithm, reset, args.seed, args.trials, args.real_time_factor,
+        rtf = 1.0 if args.robot == 'serial' else args.real_time_factor
+        out = OUT / f"reset_{NAME[args.robot].replace(' ', '_')}"
+        tasks = [(algorithm, reset, args.seed, args.trials, rtf, args.robot,
                   next_domain_id(), out / f'{algorithm}-{reset}', args.max_wall_s)
                  for reset in args.resets.split(',') for algorithm in args.algorithms.split(',')]
         # Sessions in processes of their own (forked before any rclpy), each in its own domain.
         with multiprocessing.get_context('fork').Pool(args.jobs) as pool:
             sessions = pool.starmap(run_session, tasks)
-        results = {'real_time_factor': args.real_time_factor, 'trials': args.trials,
+        results = {'robot': args.robot, 'real_time_factor': rtf, 'trials': args.trials,
                    'sessions': sessions}
     text = render(results)
     print(text)
+    name = NAME[results.get('robot', 'sim')]
     if not args.table:
-        print(f'wrote {write("reset_graph", results).relative_to(ROOT)}')
+        print(f"wrote {write(f'reset_{name}'.replace(' ', '_'), results).relative_to(ROOT)}")
     if args.docs:
-        write_docs('graph', text)
+        write_docs(name, text)
 
 
 if __name__ == '__main__':

@@ -4,11 +4,11 @@ Two sessions run side by side, each in a ROS domain of its own, on the serial-si
 launch file serial_sim.launch.xml: sim_node with a virtual Roomba on a pseudo-terminal,
 driver_node speaking the Open Interface to it, perception_node, learner_node with a
 checkpoint), with the same seed. Between driver_node and the virtual Roomba sits a serial
-relay: the link driver_node opens is the relay's, so the soak can drop and restore it and
-inject garbage bytes as a failing Bluetooth link would. In the disturbed session, a schedule
-drawn from the seed kills and restarts every node (SIGKILL and SIGTERM), drops and restores
-the link, injects garbage, publishes corrupt and oversized images, and bursts of observations
-stamped 8 s in the future.
+relay (dock_sim.serial_relay): the link driver_node opens is the relay's, so the soak can drop
+and restore it and inject garbage bytes as a failing Bluetooth link would. In the disturbed
+session, a schedule drawn from the seed kills and restarts every node (SIGKILL and SIGTERM),
+drops and restores the link, injects garbage, publishes corrupt and oversized images, and
+bursts of observations stamped 8 s in the future.
 
 Measured and printed (and written to results/soak/soak.json; `--table` puts its table in
 docs/reliability.md, which says what each figure means):
@@ -31,14 +31,11 @@ import json
 import math
 import os
 import pathlib
-import select
 import shutil
 import signal
 import subprocess
 import sys
-import threading
 import time
-import tty
 from typing import Any
 
 import numpy as np
@@ -54,105 +51,11 @@ from dock_sim.bringup import (exit_on_signals, graph_env, launch_file, next_doma
                               start_launch, stop_all)
 from dock_sim.launch_xml import find_package_share
 from dock_sim.ros_probe import Probe
+from dock_sim.serial_relay import SerialRelay
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FAULTS = ('kill_learner', 'kill_perception', 'kill_driver', 'kill_sim', 'link_drop',
           'garbage', 'bad_images', 'future_observations')
-
-
-class SerialRelay:
-    """Bytes both ways between the virtual Roomba's port and a pty that driver_node opens.
-
-    `drop(s)` makes the driver's port vanish for s seconds (a Bluetooth link lost) and come
-    back as a new pty at the same path; `garbage(n)` sends n random bytes to the driver.
-    """
-
-    def __init__(self, robot_path: pathlib.Path, driver_path: pathlib.Path,
-                 rng: np.random.Generator) -> None:
-        self.robot_path, self.driver_path, self.rng = robot_path, driver_path, rng
-        self._robot_fd: int | None = None
-        self._master: int | None = None
-        self._down_until = 0.0
-        self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-
-    def start(self) -> None:
-        self._open_driver_side()
-        self._thread.start()
-
-    def drop(self, seconds: float) -> None:
-        with self._lock:
-            self._close_driver_side()
-            self._down_until = time.monotonic() + seconds
-
-    def garbage(self, n: int) -> None:
-        with self._lock:
-            if self._master is not None:
-                os.write(self._master, self.rng.integers(0, 256, n, dtype=np.uint8).tobytes())
-
-    def close(self) -> None:
-        self._stop.set()
-        self._thread.join(2.0)
-        with self._lock:
-            self._close_driver_side()
-            self._close_robot_side()
-
-    def _open_driver_side(self) -> None:
-        master, slave = os.openpty()
-        tty.setraw(master)
-        tty.setraw(slave)
-        self._master, self._slave = master, slave
-        tmp = self.driver_path.with_suffix('.new')
-        tmp.unlink(missing_ok=True)
-        tmp.symlink_to(os.ttyname(slave))
-        os.replace(tmp, self.driver_path)
-
-    def _close_driver_side(self) -> None:
-        if self._master is not None:
-            self.driver_path.unlink(missing_ok=True)
-            os.close(self._master)
-            os.close(self._slave)
-            self._master = None
-
-    def _close_robot_side(self) -> None:
-        if self._robot_fd is not None:
-            os.close(self._robot_fd)
-            self._robot_fd = None
-
-    def _run(self) -> None:
-        while not self._stop.is_set():
-            with self._lock:
-                if self._master is None and time.monotonic() >= self._down_until:
-                    self._open_driver_side()
-                if self._robot_fd is None and self.robot_path.exists():
-                    try:
-                        self._robot_fd = os.open(self.robot_path, os.O_RDWR | os.O_NOCTTY)
-                        tty.setraw(self._robot_fd)
-                    except OSError:
-                        self._robot_fd = None
-                fds = [fd for fd in (self._robot_fd, self._master) if fd is not None]
-            if not fds:
-                time.sleep(0.01)
-                continue
-            ready, _, _ = select.select(fds, [], [], 0.01)
-            with self._lock:
-                for fd in ready:
-                    other = self._master if fd == self._robot_fd else self._robot_fd
-                    try:
-                        data = os.read(fd, 4096)
-                    except OSError:
-                        data = b''
-                    if not data:
-                        # The virtual Roomba went away (sim_node restarted): open it again.
-                        if fd == self._robot_fd:
-                            self._close_robot_side()
-                        continue
-                    if other is not None and (fd == self._master or self._master is not None):
-                        try:
-                            os.write(other, data)
-                        except OSError:
-                            pass
 
 
 TELEPORT_S = 1.0

@@ -8,7 +8,8 @@ the trials' samples only, then a person pauses it during a reset and resumes it.
 run first so that the two never share the machine, covers the square (a relay between
 perception and the learner turns every observation into "not seen") once the first trial has
 ended: the reset searches a full turn, gives up and stops. A third, serial_sim.launch.xml with
-`reset:=drive`, resets through driver_node and the virtual Roomba, a wheel turning backwards.
+`reset:=drive`, resets through driver_node and the virtual Roomba, a wheel turning backwards,
+and meets a bump on the way (a serial relay in the link presses the bumper).
 """
 
 from __future__ import annotations
@@ -20,12 +21,14 @@ import pathlib
 import time
 from typing import Callable, Iterator
 
+import numpy as np
 import pytest
 from dock_interfaces.msg import DockObservation, Transition, TrialEvent
 from dock_learning.reset import ResetConfig
 from dock_ros.qos import TRIAL_QOS
 from dock_sim.bringup import launch_file
 from dock_sim.launch_xml import find_package_share, load_launch
+from dock_sim.serial_relay import SerialRelay
 from dock_task.starts import START_PRESETS
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
@@ -217,7 +220,7 @@ def test_a_reset_that_cannot_find_the_square_gives_up_stops_and_says_why(
     assert 'new start at' not in record.log('sim')
 
 
-def test_resets_through_the_driver_turn_the_wheels_backwards_by_open_interface_bytes(
+def test_resets_through_the_driver_turn_the_wheels_backwards_and_stop_for_a_bump(
         graph: Graph, tmp_path: pathlib.Path) -> None:
     """serial_sim.launch.xml reset:=drive: the reset after trial 1 drives the virtual Roomba.
 
@@ -225,20 +228,57 @@ def test_resets_through_the_driver_turn_the_wheels_backwards_by_open_interface_b
     Open Interface bytes it sends; its odometry (the virtual Roomba's encoders) shows a wheel
     turning backwards, which no learning action makes (each drives forward at 0.1 m/s, turning
     at 5 deg/s: both wheels forward), and trial 2 starts where the reset brought the robot.
+
+    A serial relay sits in the link (driver_port), and the first time the reset drives forward
+    it presses the bumper in the frames the driver gets, as something in the robot's way would,
+    until the robot backs away: driver_node stops the wheels by the next frame, the reset backs
+    off and tries again (the learner's log says why), and trial 2 still starts.
     """
     record = Record(graph)
     record.listen()
     odometry: list[tuple[float, Odometry]] = []
     graph.node.create_subscription(Odometry, 'odom',
                                    lambda m: odometry.append((time.monotonic(), m)), 1000)
-    graph.launch('serial_sim.launch.xml', reset='drive', seed=1,
-                 serial_link=str(tmp_path / 'roomba'))
-    # A trial lasts at most 60 decisions of 1 s and a reset about 40 s, in real time.
-    graph.spin_until(lambda: record.ended(), 120.0, 'trial 1 ending')
-    ended_at = time.monotonic()
-    graph.spin_until(lambda: record.started(2) or record.ended({TrialEvent.OUTCOME_RESET_FAILED}),
-                     180.0, 'the reset bringing trial 2')
+    relay = SerialRelay(tmp_path / 'roomba', tmp_path / 'relay', np.random.default_rng(1))
+    relay.start()
+    try:
+        graph.launch('serial_sim.launch.xml', reset='drive', seed=1,
+                     serial_link=str(tmp_path / 'roomba'), driver_port=str(tmp_path / 'relay'))
+        # A trial lasts at most 60 decisions of 1 s and a reset about 40 s, in real time.
+        graph.spin_until(lambda: record.ended(), 120.0, 'trial 1 ending')
+        ended_at = time.monotonic()
+        bump = {'pressed': None, 'released': None}
+
+        def bump_the_reset() -> bool:
+            """Press once the reset drives forward after backing off; release once it reverses."""
+            drives = [d for d in relay.drives if d.time_s > ended_at]
+            reversed_at = next((d.time_s for d in drives if max(d[2:]) < 0), None)
+            if bump['pressed'] is None and reversed_at is not None and any(
+                    d.time_s > reversed_at and min(d[2:]) > 0 for d in drives):
+                relay.press_bumper(True)
+                bump['pressed'] = time.monotonic()
+            if bump['pressed'] is not None and bump['released'] is None and any(
+                    d.time_s > bump['pressed'] and max(d[2:]) < 0 for d in drives):
+                relay.press_bumper(False)
+                bump['released'] = time.monotonic()
+            return bump['released'] is not None
+
+        graph.spin_until(bump_the_reset, 120.0, 'the reset driving forward, then backing off '
+                         'from the bump')
+        graph.spin_until(lambda: record.started(2) or record.ended(
+            {TrialEvent.OUTCOME_RESET_FAILED}), 180.0, 'the reset bringing trial 2')
+        first_bumped = relay.first_bumped
+        stop = next(d for d in relay.drives if d.time_s > first_bumped.time_s)
+    finally:
+        relay.close()
     assert not record.ended({TrialEvent.OUTCOME_RESET_FAILED}), graph.logs()
+    # The driver sends its stop in the poll that reads the bumped frame (test_driver.py), so
+    # before the next frame; a machine that starves it for over 15 ms makes it a frame late.
+    print(f'the stop reached the robot {stop.frames - first_bumped.frames} frames after the '
+          f'first bumped frame, {1e3 * (stop.time_s - first_bumped.time_s):.1f} ms')
+    assert stop[2:] == (0, 0) and stop.frames - first_bumped.frames <= 2, (stop, first_bumped)
+    log = record.log('learner')
+    assert 'the reset after trial 1: bumped into something; attempt 2 of 3' in log, log
     during = [m.twist.twist for at, m in odometry if at > ended_at]
     half = WHEELBASE_M / 2.0
     slowest = min(min(t.linear.x - half * t.angular.z, t.linear.x + half * t.angular.z)

@@ -271,12 +271,15 @@ def test_a_bump_backs_off_and_retries_with_a_new_target() -> None:
         if seen['ticks'] == 61:
             seen['targets'].append(reset.target)
             seen['commands'].append(reset._command)
+        seen.setdefault('retried', []).append(reset.retried)
         return None
 
     status, _, _ = loop.run(reset, Outcome.DOCKED, hazard=bump_once)
     assert status.done, status.failed
     assert seen['commands'][0][0] < 0
     assert reset.attempts == 2 and seen['targets'][0] != seen['targets'][1]
+    # Why the second attempt began, for the learner's log; the first attempt had no why.
+    assert set(seen['retried'][:59]) == {None} and reset.retried == 'bumped into something'
 
 
 def test_bumping_every_time_gives_up_after_the_attempts() -> None:

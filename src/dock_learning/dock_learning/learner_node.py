@@ -213,6 +213,8 @@ class LearnerNode(Node):
         agent = make_agent(p.algorithm, config.observation_low, config.observation_high, 2,
                            np.random.default_rng(p.seed), config.reward_model)
         reset = self._drive_reset(config, p) if p.reset == 'drive' else None
+        self._reset = reset
+        """The drive reset (dock_learning.reset.DriveReset), or None with reset:=wait."""
         if p.checkpoint_dir:
             self.trials = OnlineTrials.resume(Checkpoint(p.checkpoint_dir, self._report),
                                               agent, config, reset, self._report)
@@ -334,8 +336,14 @@ class LearnerNode(Node):
         odom = self._odom[1] if self._odom is not None and (
             clock - self._odom[0] <= self.config.obs_timeout_s) else None
         hazard = next((h for h in HAZARDS if self._hazards[h]), None)
+        reset = self._reset
+        attempts = reset.attempts if reset is not None else 0
         (speed, turn_rate), events = self.trials.command(self._now_s(), clock=clock, odom=odom,
                                                          hazard=hazard)
+        if reset is not None and reset.attempts > attempts > 0:
+            self.get_logger().warning(
+                f'the reset after trial {self.trials.trial}: {reset.retried}; attempt '
+                f'{reset.attempts} of {reset.config.max_attempts}')
         self._publish(events)
         if self.trials.update_due:
             # This tick ended a trial: its update first; the next tick's command is fresh.

@@ -204,6 +204,8 @@ class DriveReset:
         self._first_sighting = False
         self.attempts = 0
         """Attempts begun by the current reset."""
+        self.retried: str | None = None
+        """Why the current attempt began (None: it is the reset's first)."""
         self._square: tuple[float, float] | None = None
         self._t: float | None = None
         self._odom: tuple[float, float, float] | None = None
@@ -233,7 +235,7 @@ class DriveReset:
     def begin(self, t: float, outcome: Outcome) -> None:
         """A trial just ended at t with outcome: start bringing the robot to a new start."""
         self._failed = None
-        self.attempts = 0
+        self.attempts, self.retried = 0, None
         self._t, self._fresh_t = t, t
         self._command = _STOP
         if outcome in (Outcome.DOCKED, Outcome.MISSED):
@@ -317,6 +319,7 @@ class DriveReset:
         if self.attempts >= self.config.max_attempts:
             self._fail(f'gave up after {self.attempts} attempts: {why}')
             return False
+        self.retried = why
         self._new_attempt(t)
         self._phase = _Phase.DRIVE
         return True

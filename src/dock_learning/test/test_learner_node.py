@@ -134,20 +134,28 @@ class Status(NamedTuple):
 
 
 class BackOffThenGiveUp:
-    """A stand-in for DriveReset (no robot to reset here): reverses 40 ticks, then gives up."""
+    """A stand-in for DriveReset (no robot to reset here): reverses 40 ticks, then gives up.
+
+    Its second attempt begins at the 20th tick, as after a bump.
+    """
 
     made: list[BackOffThenGiveUp] = []
 
     def __init__(self, config, task, starts, rng) -> None:
         self.begun: list = []
         self.steps: list = []
+        self.attempts, self.retried = 0, None
+        self.config = types.SimpleNamespace(max_attempts=3)
         BackOffThenGiveUp.made.append(self)
 
     def begin(self, t: float, outcome) -> None:
         self.begun.append(outcome)
+        self.attempts = 1
 
     def step(self, t, obs, odom, hazard) -> Status:
         self.steps.append((obs, odom, hazard))
+        if len(self.steps) == 20:
+            self.attempts, self.retried = 2, 'bumped into something'
         if len(self.steps) < 40:
             return Status((-0.1, 0.0), False, None)
         return Status((0.0, 0.0), False, 'no start found')
@@ -215,11 +223,11 @@ class ObservationFeed:
 
 
 def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
-        context: Context, monkeypatch) -> None:
+        context: Context, monkeypatch, capfd) -> None:
     """reset:=drive: the reset's commands go out between trials, fed with odom and hazards.
 
-    The bumper, pressed from the start, ends the trial as missed. When the reset gives up, the
-    robot stops and a RESET_FAILED event says why.
+    The bumper, pressed from the start, ends the trial as missed. A new attempt of the reset is
+    logged with why. When the reset gives up, the robot stops and a RESET_FAILED event says why.
     """
     node = drive_reset_learner(context, monkeypatch)
     rig = Rig(context, node)
@@ -260,6 +268,8 @@ def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
             c.linear.x == 0.0 and c.angular.z == 0.0 for c in commands[-10:]), every=publish), \
             'stopped after the reset gave up'
         assert len(transitions) == node.trials.agent.steps > 0, 'none while resetting'
+        assert 'the reset after trial 1: bumped into something; attempt 2 of 3' in \
+            capfd.readouterr().err
     finally:
         rig.close()
 

@@ -1,4 +1,7 @@
-"""The virtual Roomba answers Open Interface bytes on a real pty opened with pyserial."""
+"""The virtual Roomba answers Open Interface bytes on a real pty opened with pyserial.
+
+The serial relay (dock_sim.serial_relay) is tested here too, between the two.
+"""
 
 from __future__ import annotations
 
@@ -10,12 +13,16 @@ import sys
 import time
 from typing import Iterator
 
+import numpy as np
 import pytest
 import serial
 
+from dock_sim.serial_relay import SerialRelay
 from dock_sim.virtual_roomba import FULL, OFF, PASSIVE, SAFE, VirtualRoomba
 
 START, SAFE_OP, FULL_OP, STOP = b'\x80', b'\x83', b'\x84', b'\xad'
+STREAM_7_35 = bytes([148, 2, 7, 35])
+"""Stream packets 7 (bumps and wheel drops) and 35 (the OI mode)."""
 
 
 @pytest.fixture
@@ -361,3 +368,74 @@ def test_a_command_between_ticks_counts_from_its_arrival(robot: VirtualRoomba,
     wait_for(lambda: robot.wheels == (0, 0))
     elapsed = time.monotonic() - start
     assert (robot.pose[0] - start_x) == pytest.approx(0.1 * elapsed, rel=0.25)
+
+
+@pytest.fixture
+def link(tmp_path: pathlib.Path) -> Iterator[tuple[VirtualRoomba, SerialRelay, serial.Serial]]:
+    """The virtual Roomba, the relay in front of it, and the relay's port opened as a driver."""
+    with VirtualRoomba(tmp_path / 'roomba') as roomba:
+        relay = SerialRelay(tmp_path / 'roomba', tmp_path / 'relay', np.random.default_rng(0))
+        relay.start()
+        port = serial.Serial(str(tmp_path / 'relay'), 115200, timeout=0)
+        try:
+            yield roomba, relay, port
+        finally:
+            port.close()
+            relay.close()
+
+
+def test_bytes_pass_both_ways_unchanged(link) -> None:
+    """Commands reach the robot as sent; its frames reach the driver whole, as it sent them."""
+    roomba, relay, port = link
+    port.write(START + SAFE_OP + bytes([145, 0, 100, 255, 156]) + STREAM_7_35)
+    wait_for(lambda: roomba.wheels == (-100, 100) and relay.frames > 10, 2.0)
+    assert roomba.commands()[:3] == [START, SAFE_OP, bytes([145, 0, 100, 255, 156])]
+    data = read_for(port, 0.2)
+    # 19, 4, 7, bumps, 35, mode, checksum: the unbumped frame, every byte of it.
+    frame = bytes([19, 4, 7, 0, 35, SAFE])
+    frame += bytes([-sum(frame) & 0xFF])
+    assert data and data == frame * (len(data) // len(frame))
+    assert relay.drives[0][2:] == (-100, 100) and relay.first_bumped is None
+
+
+def test_a_pressed_bumper_sets_the_bits_with_a_good_checksum(link) -> None:
+    """Pressed: both halves in every frame, the checksum mended; released: clear again."""
+    roomba, relay, port = link
+    port.write(START + SAFE_OP + STREAM_7_35)
+    wait_for(lambda: relay.frames > 5)
+    relay.press_bumper(True)
+    read_for(port, 0.1)
+    pressed = read_for(port, 0.2)
+    relay.press_bumper(False)
+    read_for(port, 0.1)
+    released = read_for(port, 0.2)
+    for data, bits in ((pressed, 0b11), (released, 0)):
+        frames = [data[i:i + 7] for i in range(0, len(data), 7)]
+        assert frames and all(f[:3] == bytes([19, 4, 7]) and f[3] == bits and sum(f) % 256 == 0
+                              for f in frames)
+    # The robot itself felt nothing: nothing pressed its bumper.
+    assert not roomba.world.bump_left and not roomba.world.bump_right
+    mark = relay.first_bumped
+    assert mark is not None and 5 < mark.frames < relay.frames
+
+
+def test_drives_count_the_frames_passed_before_each(link) -> None:
+    """A Drive Direct sent after n frames reached the driver is recorded after n frames."""
+    roomba, relay, port = link
+    port.write(START + SAFE_OP + STREAM_7_35)
+    wait_for(lambda: relay.frames > 5)
+    before = relay.frames
+    port.write(bytes([145, 0, 50, 0, 50]))
+    wait_for(lambda: len(relay.drives) == 1)
+    drive = relay.drives[0]
+    assert before <= drive.frames <= relay.frames and drive[2:] == (50, 50)
+    assert roomba.wheels == (50, 50)
+
+
+def test_bytes_that_are_not_frames_pass_as_they_came(link) -> None:
+    """Garbage from the robot's side (a header byte included) reaches the driver unchanged."""
+    roomba, relay, port = link
+    port.write(START + SAFE_OP)
+    wait_for(lambda: roomba.mode == SAFE)
+    roomba.inject_garbage(b'\x13\x02\xde\xad\xbe\xef')
+    assert read_for(port, 0.2) == b'\x13\x02\xde\xad\xbe\xef'
