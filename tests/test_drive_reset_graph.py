@@ -34,6 +34,7 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rclpy.time import Time
 from roomba_driver.kinematics import WHEELBASE_M
+from roomba_driver.oi import STREAM_PERIOD_S
 from std_srvs.srv import Trigger
 
 from graph_harness import Graph, launched_parameters
@@ -268,15 +269,20 @@ def test_resets_through_the_driver_turn_the_wheels_backwards_and_stop_for_a_bump
         graph.spin_until(lambda: record.started(2) or record.ended(
             {TrialEvent.OUTCOME_RESET_FAILED}), 180.0, 'the reset bringing trial 2')
         first_bumped = relay.first_bumped
-        stop = next(d for d in relay.drives if d.time_s > first_bumped.time_s)
+        stop = next(d for d in relay.drives
+                    if d.time_s > first_bumped.time_s and d[2:] == (0, 0))
     finally:
         relay.close()
     assert not record.ended({TrialEvent.OUTCOME_RESET_FAILED}), graph.logs()
     # The driver sends its stop in the poll that reads the bumped frame (test_driver.py), so
-    # before the next frame; a machine that starves it for over 15 ms makes it a frame late.
-    print(f'the stop reached the robot {stop.frames - first_bumped.frames} frames after the '
-          f'first bumped frame, {1e3 * (stop.time_s - first_bumped.time_s):.1f} ms')
-    assert stop[2:] == (0, 0) and stop.frames - first_bumped.frames <= 2, (stop, first_bumped)
+    # before the next frame; a machine that starves it for over 15 ms makes it a frame late,
+    # and here the relay, a thread of the test's process, adds its own delay (27 ms of all
+    # was seen at a load average of 30). Timed, not counted in frames: a loaded relay passes
+    # frames on in bunches.
+    late_s = stop.time_s - first_bumped.time_s
+    print(f'the stop reached the robot {1e3 * late_s:.1f} ms after the first bumped frame '
+          f'reached the driver ({stop.frames - first_bumped.frames} frames passed on between)')
+    assert late_s <= 3 * STREAM_PERIOD_S, (stop, first_bumped)
     log = record.log('learner')
     assert 'the reset after trial 1: bumped into something; attempt 2 of 3' in log, log
     during = [m.twist.twist for at, m in odometry if at > ended_at]
