@@ -268,21 +268,23 @@ def test_resets_through_the_driver_turn_the_wheels_backwards_and_stop_for_a_bump
                          'from the bump')
         graph.spin_until(lambda: record.started(2) or record.ended(
             {TrialEvent.OUTCOME_RESET_FAILED}), 180.0, 'the reset bringing trial 2')
-        first_bumped = relay.first_bumped
-        stop = next(d for d in relay.drives
-                    if d.time_s > first_bumped.time_s and d[2:] == (0, 0))
+        first_bumped, drives = relay.first_bumped, relay.drives
     finally:
         relay.close()
     assert not record.ended({TrialEvent.OUTCOME_RESET_FAILED}), graph.logs()
-    # The driver sends its stop in the poll that reads the bumped frame (test_driver.py), so
-    # before the next frame; a machine that starves it for over 15 ms makes it a frame late,
-    # and here the relay, a thread of the test's process, adds its own delay (27 ms of all
-    # was seen at a load average of 30). Timed, not counted in frames: a loaded relay passes
-    # frames on in bunches.
-    late_s = stop.time_s - first_bumped.time_s
+    pressed = [d for d in drives if first_bumped.time_s < d.time_s < bump['released']]
+    stop = next((i for i, d in enumerate(pressed) if d[2:] == (0, 0)), None)
+    assert stop is not None, f'driver_node stopped the wheels on the bump: {pressed}'
+    # While the bumper stays pressed nothing drives forward again: turns and reversing only.
+    assert all(d.left_mm_s + d.right_mm_s <= 0 for d in pressed[stop:]), pressed
+    # How soon: driver_node sends the stop in the poll that reads the bumped frame
+    # (test_driver_on_virtual_roomba.py), before the next frame on a quiet machine
+    # (test_driver_graph.py holds it to that); a loaded machine starves it longer, so here it
+    # is only reported.
+    late_s = pressed[stop].time_s - first_bumped.time_s
     print(f'the stop reached the robot {1e3 * late_s:.1f} ms after the first bumped frame '
-          f'reached the driver ({stop.frames - first_bumped.frames} frames passed on between)')
-    assert late_s <= 3 * STREAM_PERIOD_S, (stop, first_bumped)
+          f'reached driver_node ({pressed[stop].frames - first_bumped.frames} frames passed on '
+          f'between; {STREAM_PERIOD_S * 1e3:.0f} ms a frame)')
     log = record.log('learner')
     assert 'the reset after trial 1: bumped into something; attempt 2 of 3' in log, log
     during = [m.twist.twist for at, m in odometry if at > ended_at]

@@ -336,10 +336,11 @@ def test_the_wall_bump_is_reported_and_stops_the_wheels_in_one_frame(
         graph: Graph, tmp_path: pathlib.Path) -> None:
     """Into the virtual Roomba's wall 3 times: hazard/bumper, the wheels 0 by the next frame.
 
-    The driver sends the stop in the poll that reads the bumped frame (test_driver.py proves
-    it without timing); here the stop, through a real process, reaches the robot before it
-    streams its next frame in the median of three bumps and never more than two frames late
-    (a machine that starves the driver for over 15 ms makes single bumps late).
+    The driver sends the stop in the poll that reads the bumped frame
+    (test_driver_on_virtual_roomba.py proves it without timing); here the stop, through a real
+    process, reaches the robot before it streams its next frame in the median of three bumps
+    and never more than two frames late (a machine that starves the driver for over 15 ms makes
+    single bumps late).
     """
     with VirtualRoomba(tmp_path / 'walled', wall_x_m=0.0) as roomba:
         roomba.set_pose(0.25, 0.0, math.pi)
