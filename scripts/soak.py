@@ -20,7 +20,10 @@ docs/reliability.md, which says what each figure means):
   period), and, for information, with only stop commands since;
 - restarts survived: every restarted node was running again when next looked at;
 - the final greedy success of each session's agent in dock_sim (500 trials), the disturbed
-  one against the undisturbed one's 95% interval.
+  one against the undisturbed one's 95% interval over its trials: the 2.5th to 97.5th
+  percentile of the success of agents taught bootstrap resamples of the undisturbed session's
+  trials (`--resamples`), the spread of a session like it; the evaluation's own Wilson
+  interval, which holds its sampling error only, is printed beside it.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import argparse
 import dataclasses
 import json
 import math
+import multiprocessing
 import os
 import pathlib
 import shutil
@@ -329,20 +333,25 @@ def journal_keys(checkpoint: pathlib.Path) -> set[tuple[int, int]]:
     return keys
 
 
+def fresh_agent(algorithm: str, seed: int) -> Any:
+    """The learner's agent before it has learned anything, as learner_node makes it."""
+    from dock_learning.algorithms import make_agent
+    from dock_learning.online import TrialConfig
+    config = TrialConfig()
+    return make_agent(algorithm, config.observation_low, config.observation_high, 2,
+                      np.random.default_rng(seed), config.reward_model)
+
+
 def final_agent(checkpoint: pathlib.Path, algorithm: str, seed: int) -> tuple[Any, dict]:
     """The session's agent as a learner restarted on its checkpoint would resume it.
 
     The journal is the truth: the samples of a trial cut short at the end, which agent.npz
     never saw, are replayed. Returns the agent and what the checkpoint held.
     """
-    from dock_learning.algorithms import make_agent
     from dock_learning.online import Checkpoint, OnlineTrials, TrialConfig
     reports: list[str] = []
-    config = TrialConfig()
-    fresh = make_agent(algorithm, config.observation_low, config.observation_high, 2,
-                       np.random.default_rng(seed), config.reward_model)
     store = Checkpoint(checkpoint, lambda kind, message: reports.append(message))
-    trials = OnlineTrials.resume(store, fresh, config)
+    trials = OnlineTrials.resume(store, fresh_agent(algorithm, seed), TrialConfig())
     held = {'journal_lines_unusable': len(store.skipped_lines),
             'samples_learned': trials.agent.steps, 'checkpoint_reports': reports}
     store.close()
@@ -355,6 +364,44 @@ def greedy_success(agent: Any, trials: int, seed: int) -> float:
     from dock_sim import make_env
     env = make_env(seed=seed)
     return float(evaluate(env, agent, trials, seed, env.config.max_steps)[0])
+
+
+def resampled_success(checkpoint: pathlib.Path, algorithm: str, seed: int, eval_trials: int,
+                      resamples: int, jobs: int = 2) -> list[float]:
+    """Greedy success of agents taught bootstrap resamples of a session's trials.
+
+    Each resample draws as many of the session's ended trials as it has, with repetition, and
+    teaches a fresh agent their journaled samples, trial by trial as the learner did; each agent
+    is judged as the session's own is (the same starts). The spread is that of the success of a
+    session like this one: which trials it happened to see, and the evaluation's sampling.
+    """
+    from dock_learning.online import Checkpoint
+    store = Checkpoint(checkpoint, lambda kind, message: None)
+    ended = {t['trial'] for t in store.trials()}
+    by_trial: dict[int, list[dict]] = {}
+    for sample in store.samples():
+        if sample['trial'] in ended:
+            by_trial.setdefault(sample['trial'], []).append(sample)
+    store.close()
+    trials = [by_trial[t] for t in sorted(by_trial)]
+    rng = np.random.default_rng([seed, 2])
+    draws = [rng.integers(0, len(trials), len(trials)) for _ in range(resamples)]
+    tasks = [([dict(s, trial=k) for k, i in enumerate(draw) for s in trials[i]], algorithm,
+              seed, eval_trials) for draw in draws]
+    if jobs <= 1:
+        return [_resample_success(*task) for task in tasks]
+    # Forked: a worker finds this module's function where the parent has it (a spawned one
+    # would import it anew, and the soak is a script, not a module on the path). The workers
+    # run numpy alone, none of the rclpy and DDS the parent has run.
+    with multiprocessing.get_context('fork').Pool(jobs) as pool:
+        return pool.starmap(_resample_success, tasks)
+
+
+def _resample_success(samples: list[dict], algorithm: str, seed: int, eval_trials: int) -> float:
+    from dock_learning.online import teach
+    agent = fresh_agent(algorithm, seed)
+    teach(agent, samples, {s['trial'] for s in samples})
+    return greedy_success(agent, eval_trials, seed + 100)
 
 
 def wilson(p: float, n: int) -> tuple[float, float]:
@@ -382,7 +429,8 @@ ROWS = (
     ('restarts_survived', 'restarts survived'),
     ('sigterm_exits_not_0', 'SIGTERM exits other than 0'),
     ('greedy_success', 'greedy success in dock_sim'),
-    ('greedy_success_ci95', '95% interval'),
+    ('greedy_success_ci95', '95% interval of the evaluation (Wilson)'),
+    ('greedy_success_trials_ci95', "95% interval over the session's trials (bootstrap)"),
 )
 """The table's rows: a key of soak.json's sessions and what it means."""
 
@@ -402,7 +450,8 @@ def table(results: dict[str, Any]) -> str:
     """The Markdown table of a soak's results, with what was run and the verdict."""
     calm, chaos = results['calm'], results['chaos']
     lines = ['| | undisturbed | chaos |', '|---|---|---|']
-    lines += [f'| {label} | {_cell(calm[key])} | {_cell(chaos[key])} |' for key, label in ROWS]
+    lines += [f'| {label} | {_cell(calm.get(key, "-"))} | {_cell(chaos.get(key, "-"))} |'
+              for key, label in ROWS]
     verdict = ', '.join(f'{k} {"yes" if v else "NO"}' for k, v in results['verdict'].items())
     return '\n'.join(lines) + (
         f"\n\n{len(results['faults'])} faults injected; verdict: {verdict}.")
@@ -447,6 +496,9 @@ def main() -> int:
                         help='give up after this long (default: 3600)')
     parser.add_argument('--eval-trials', type=int, default=500,
                         help='greedy trials of the final evaluation (default: 500)')
+    parser.add_argument('--resamples', type=int, default=100,
+                        help="bootstrap resamples of the undisturbed session's trials for its "
+                             'interval of success (default: 100)')
     parser.add_argument('--out', type=pathlib.Path, default=ROOT / 'results' / 'soak')
     parser.add_argument('--table', type=pathlib.Path, metavar='SOAK_JSON',
                         help='run nothing: write the table of this soak.json into '
@@ -531,14 +583,18 @@ def main() -> int:
             'greedy_success': success,
             'greedy_success_ci95': wilson(success, args.eval_trials)}
     calm, chaos = results['calm'], results['chaos']
-    low, high = calm['greedy_success_ci95']
+    resampled = resampled_success(sessions['calm'].checkpoint, args.algorithm, args.seed,
+                                  args.eval_trials, args.resamples)
+    calm['greedy_success_resampled'] = resampled
+    calm['greedy_success_trials_ci95'] = [float(q) for q in np.percentile(resampled, [2.5, 97.5])]
+    low, high = calm['greedy_success_trials_ci95']
     results['verdict'] = {
         'samples_lost_0': chaos['samples_lost'] == 0 and calm['samples_lost'] == 0,
         'uncommanded_under_0_6_s': chaos['longest_uncommanded_motion_s'] < 0.6,
         'uncommanded_outside_link_outages_under_0_6_s':
             chaos['longest_uncommanded_outside_outages_s'] < 0.6,
         'every_restart_survived': chaos['restarts'] == chaos['restarts_survived'],
-        'success_within_calm_ci95': low <= chaos['greedy_success'] <= high}
+        'success_within_calm_trials_ci95': low <= chaos['greedy_success'] <= high}
     (args.out / 'soak.json').write_text(json.dumps(results, indent=2))
     print(f'\n{table(results)}')
     return 0 if all(results['verdict'].values()) else 1

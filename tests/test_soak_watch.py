@@ -116,3 +116,40 @@ def test_motion_inside_an_outage_alone_is_not_judged_outside_outages() -> None:
     driving_then_silence(watch, until=11.9)
     assert abs(watch.longest_uncommanded_s - 2.0) < 1e-6
     assert (watch.longest_outside_outage_s, watch.longest_outside_outage_at_s) == (0.0, None)
+
+
+def journal_of_trials(folder: pathlib.Path, trials: list[list[dict]]) -> None:
+    """A checkpoint whose journal and trial log hold these trials' samples, as a learner's."""
+    from dock_learning.online import Checkpoint
+    store = Checkpoint(folder)
+    for n, samples in enumerate(trials, start=1):
+        for sample in samples:
+            store.append_sample({**sample, 'trial': n})
+    store.write_trials([{'trial': n, 'outcome': 'docked', 'learning': True}
+                        for n in range(1, len(trials) + 1)])
+    store.close()
+
+
+def sample(alpha: float, action: int, reward: float, terminated: bool) -> dict:
+    return {'obs': [alpha, 1.0], 'action': action, 'reward': reward,
+            'next_obs': [alpha, 0.9], 'terminated': terminated, 'truncated': False}
+
+
+def test_resampled_success_judges_agents_of_resampled_trials(tmp_path: pathlib.Path) -> None:
+    """One greedy success per resample, the same again for the same seed.
+
+    A session of a single trial gives every resample that trial, so every value equals that of
+    the session's own agent.
+    """
+    one = [[sample(0.1, 0, -1.0, False), sample(0.1, 1, -50.0, True)]]
+    journal_of_trials(tmp_path / 'one', one)
+    values = soak.resampled_success(tmp_path / 'one', 'q_learning', 0, 20, 3, jobs=1)
+    agent = soak.fresh_agent('q_learning', 0)
+    from dock_learning.online import teach
+    teach(agent, [{**s, 'trial': 1} for s in one[0]], {1})
+    assert values == [soak.greedy_success(agent, 20, 100)] * 3
+    several = [[sample(a, a > 0, -1.0, False)] for a in (-0.5, -0.2, 0.2, 0.5)]
+    journal_of_trials(tmp_path / 'four', several)
+    first = soak.resampled_success(tmp_path / 'four', 'q_learning', 0, 20, 4, jobs=2)
+    assert len(first) == 4 and all(0.0 <= v <= 1.0 for v in first)
+    assert soak.resampled_success(tmp_path / 'four', 'q_learning', 0, 20, 4, jobs=2) == first

@@ -343,7 +343,7 @@ class OnlineTrials:
             why = f'{checkpoint.agent_path} is missing'
         if why is not None:
             agent = fresh_agent
-            trials = _rebuild(agent, samples, {t['trial'] for t in checkpoint.trials()})
+            trials = teach(agent, samples, {t['trial'] for t in checkpoint.trials()})
             report('agent_rebuilt', f'{why}: rebuilt the agent from the journal '
                                     f'{checkpoint.journal_path} ({agent.steps} samples of '
                                     f'{trials} trials)')
@@ -681,7 +681,7 @@ class OnlineTrials:
         self._update_pending = self._checkpoint_pending = False
 
 
-def _rebuild(agent: Agent, samples: list[dict[str, Any]], ended: set[int]) -> int:
+def teach(agent: Agent, samples: list[dict[str, Any]], ended: set[int]) -> int:
     """Teach agent the samples of the trials that ended, trial by trial, as it first learned.
 
     The samples of a trial the log does not hold (the one running at a crash) are left for
