@@ -391,10 +391,12 @@ def test_bytes_pass_both_ways_unchanged(link) -> None:
     wait_for(lambda: roomba.wheels == (-100, 100) and relay.frames > 10, 2.0)
     assert roomba.commands()[:3] == [START, SAFE_OP, bytes([145, 0, 100, 255, 156])]
     data = read_for(port, 0.2)
-    # 19, 4, 7, bumps, 35, mode, checksum: the unbumped frame, every byte of it.
+    # 19, 4, 7, bumps, 35, mode, checksum: the unbumped frame, every byte of it (the read
+    # began at the stream's first frame, and may end inside a frame).
     frame = bytes([19, 4, 7, 0, 35, SAFE])
     frame += bytes([-sum(frame) & 0xFF])
-    assert data and data == frame * (len(data) // len(frame))
+    whole = len(data) // len(frame)
+    assert whole > 10 and data.startswith(frame * whole)
     assert relay.drives[0][2:] == (-100, 100) and relay.first_bumped is None
 
 
@@ -410,9 +412,10 @@ def test_a_pressed_bumper_sets_the_bits_with_a_good_checksum(link) -> None:
     read_for(port, 0.1)
     released = read_for(port, 0.2)
     for data, bits in ((pressed, 0b11), (released, 0)):
-        frames = [data[i:i + 7] for i in range(0, len(data), 7)]
-        assert frames and all(f[:3] == bytes([19, 4, 7]) and f[3] == bits and sum(f) % 256 == 0
-                              for f in frames)
+        # frames() finds whole frames by header, length and checksum: a read may cut one.
+        got = frames(data)
+        assert len(got) > 5 and len(data) < 7 * (len(got) + 2)
+        assert all(f[:3] == bytes([19, 4, 7]) and f[3] == bits for f in got)
     # The robot itself felt nothing: nothing pressed its bumper.
     assert not roomba.world.bump_left and not roomba.world.bump_right
     mark = relay.first_bumped
@@ -429,7 +432,7 @@ def test_drives_count_the_frames_passed_before_each(link) -> None:
     wait_for(lambda: len(relay.drives) == 1)
     drive = relay.drives[0]
     assert before <= drive.frames <= relay.frames and drive[2:] == (50, 50)
-    assert roomba.wheels == (50, 50)
+    wait_for(lambda: roomba.wheels == (50, 50))  # passed on after it was recorded
 
 
 def test_bytes_that_are_not_frames_pass_as_they_came(link) -> None:
