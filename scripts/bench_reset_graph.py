@@ -51,7 +51,12 @@ RESET_FAILED, INTERRUPTED = TrialEvent.OUTCOME_RESET_FAILED, TrialEvent.OUTCOME_
 LAUNCH = {'sim': 'sim.launch.xml', 'serial': 'serial_sim.launch.xml'}
 """The graph of each --robot: the simulated robot, or the virtual Roomba through driver_node."""
 NAME = {'sim': 'graph', 'serial': 'graph serial'}
-"""The run's name per --robot: its JSON (spaces as underscores) and its docs markers."""
+"""The run's name per --robot: its docs markers, and (as reset_<name>) its JSON and folder."""
+
+
+def run_file(robot: str) -> str:
+    """results/bench/<this>.json and the sessions' folder results/bench/<this>/ of a --robot."""
+    return f"reset_{NAME[robot].replace(' ', '_')}"
 
 
 def trial_ends(events: list[dict[str, Any]], interrupted: bool = True) -> list[dict[str, Any]]:
@@ -234,7 +239,7 @@ def main() -> None:
     else:
         from dock_sim.bringup import next_domain_id
         rtf = 1.0 if args.robot == 'serial' else args.real_time_factor
-        out = OUT / f"reset_{NAME[args.robot].replace(' ', '_')}"
+        out = OUT / run_file(args.robot)
         tasks = [(algorithm, reset, args.seed, args.trials, rtf, args.robot,
                   next_domain_id(), out / f'{algorithm}-{reset}', args.max_wall_s)
                  for reset in args.resets.split(',') for algorithm in args.algorithms.split(',')]
@@ -245,11 +250,11 @@ def main() -> None:
                    'sessions': sessions}
     text = render(results)
     print(text)
-    name = NAME[results.get('robot', 'sim')]
+    robot = results.get('robot', 'sim')
     if not args.table:
-        print(f"wrote {write(f'reset_{name}'.replace(' ', '_'), results).relative_to(ROOT)}")
+        print(f'wrote {write(run_file(robot), results).relative_to(ROOT)}')
     if args.docs:
-        write_docs(name, text)
+        write_docs(NAME[robot], text)
 
 
 if __name__ == '__main__':
