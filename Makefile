@@ -26,7 +26,7 @@ demo: setup
 	scripts/run_demo.sh $(ARGS)
 
 bench: setup
-	scripts/run_bench.sh
+	scripts/run_bench.sh $(ARGS)
 
 soak: setup
 	scripts/run_soak.sh $(ARGS)
