@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import os
 import pathlib
 import signal
 import subprocess
 import sys
+import threading
+import time
 
 import pytest
 import yaml
 
 from dock_interfaces.msg import DockObservation
-from dock_sim.bringup import BringupError, executable, next_domain_id, release_domain_id
+from dock_sim.bringup import (BringupError, executable, next_domain_id, Process, release_domain_id,
+                              stop_all)
 from dock_sim.launch_xml import find_package_share
 from graph_harness import Graph, GraphError, ROOT
 
@@ -34,6 +38,28 @@ def test_close_stops_and_reaps_everything(tmp_path: pathlib.Path) -> None:
         assert not process.group_alive(), f'{process.name} left processes behind'
     assert clean.popen.returncode == 0, clean.log()
     assert stubborn.popen.returncode == -signal.SIGTERM
+
+
+def test_a_second_ctrl_c_while_stopping_is_ignored_and_the_stop_completes(
+        tmp_path: pathlib.Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Ctrl-C twice (or `timeout`, which signals the whole group) must not abandon the stop."""
+    code = ('import signal, sys, time; signal.signal(signal.SIGINT, lambda *a: None); '
+            'print("ready", flush=True); time.sleep(2.0)')
+    slow = Process('slow', [sys.executable, '-c', code], dict(os.environ), tmp_path / 'slow.log')
+    deadline = time.monotonic() + 30.0
+    while 'ready' not in slow.log():
+        assert time.monotonic() < deadline and slow.poll() is None, slow.log()
+        time.sleep(0.05)
+    handlers = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
+    again = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    again.start()
+    try:
+        stop_all([slow])  # SIGINT is ignored by the child, which ends by itself after 2 s
+    finally:
+        again.cancel()
+    assert slow.popen.returncode == 0 and not slow.group_alive()
+    assert 'SIGINT while stopping the nodes: ignored' in capsys.readouterr().err
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == handlers
 
 
 def test_graphs_get_distinct_domains(tmp_path: pathlib.Path) -> None:

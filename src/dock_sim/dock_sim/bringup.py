@@ -16,7 +16,9 @@ import os
 import pathlib
 import signal
 import subprocess
+import sys
 import tempfile
+import threading
 import time
 from typing import Any, Collection, Mapping, NamedTuple, Sequence
 
@@ -208,9 +210,31 @@ def start_nodes(specs: Sequence[NodeSpec], env: dict[str, str], log_dir: pathlib
 
 
 def stop_all(processes: Sequence[Process]) -> None:
-    """Stop processes in the reverse order of their start (consumers before producers)."""
-    for process in reversed(processes):
-        process.stop()
+    """Stop processes in the reverse order of their start (consumers before producers).
+
+    A second Ctrl-C or a SIGTERM while they stop (a user pressing it twice, `timeout`
+    signalling the whole group) is ignored with a line saying so: abandoning the stop would
+    leave nodes running, and a driver killed before its own SIGINT handler ran leaves the
+    robot moving with its last command. The stop is bounded anyway (SIGKILL at the end).
+    """
+    in_main = threading.current_thread() is threading.main_thread()
+    if in_main:
+        told = []
+
+        def _ignore(signum: int, frame: object) -> None:
+            if not told:
+                told.append(signum)
+                print(f'{signal.Signals(signum).name} while stopping the nodes: ignored; each '
+                      'gets SIGINT, then SIGTERM, then SIGKILL', file=sys.stderr, flush=True)
+
+        previous = {sig: signal.signal(sig, _ignore) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        for process in reversed(processes):
+            process.stop()
+    finally:
+        if in_main:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
 
 
 def launch_file(name: str) -> pathlib.Path:
