@@ -211,14 +211,15 @@ class SimNode(Node):
                 f'ignoring dock/trial event of trial {event.trial}: unknown outcome '
                 f'{event.outcome} (known: {sorted(_KNOWN_OUTCOMES)})')
             return
+        drive = self.params.reset == 'drive'
         if event.outcome == TrialEvent.OUTCOME_STARTED:
+            if drive:  # where the robot's own reset put it: the position angle it cannot see
+                self.get_logger().info(f'trial {event.trial} started at {self._where()}')
             return
         outcome = Outcome(event.outcome).name.lower()
-        if self.params.reset == 'drive':
-            alpha, distance = self.robot.state()
-            self.get_logger().info(
-                f'trial {event.trial} ended ({outcome}) at alpha {math.degrees(alpha):.1f} '
-                f'deg, distance {distance:.2f} m; reset:=drive: the robot stays there')
+        if drive:
+            self.get_logger().info(f'trial {event.trial} ended ({outcome}) at {self._where()}; '
+                                   'reset:=drive: the robot stays there')
             return
         self.gate = CommandGate(timeout_s=self.params.cmd_timeout_s)
         pose = self.robot.reset()
@@ -228,6 +229,13 @@ class SimNode(Node):
         self.get_logger().info(
             f'trial {event.trial} ended ({outcome}); new start at alpha '
             f'{math.degrees(alpha):.1f} deg, distance {distance:.2f} m')
+
+    def _where(self) -> str:
+        """The robot's true state, and its position angle from the wall's normal (x axis)."""
+        alpha, distance = self.robot.state()
+        x, y = self.robot.pose[:2]
+        return (f'alpha {math.degrees(alpha):.1f} deg, distance {distance:.2f} m, '
+                f"{math.degrees(math.atan2(y, x)):.0f} deg off the wall's normal")
 
     def _on_tick(self) -> None:
         self._sim_ns += self._period_ns

@@ -138,6 +138,21 @@ def test_teleport_moves_the_robot_and_drive_never_does(rig: Rig) -> None:
     np.testing.assert_array_equal(drive.robot.pose, drive_before)
 
 
+def test_drive_logs_where_each_trial_starts_and_ends_off_the_wall_normal(
+        rig: Rig, monkeypatch: pytest.MonkeyPatch) -> None:
+    """reset:=drive: the true state and position angle, which the robot itself cannot see."""
+    sim = rig.sim(reset='drive', seed=4)
+    infos = _logged(sim, 'info', monkeypatch)
+    sim.robot.pose = np.array([1.0, -1.0, 0.75 * math.pi])  # 45 deg to the right, facing it
+    _end_trial(rig, 3, TrialEvent.OUTCOME_STARTED)
+    _end_trial(rig, 3, TrialEvent.OUTCOME_MISSED)
+    assert rig.spin_until(lambda: len(infos) >= 2)
+    where = "alpha 0.0 deg, distance 1.41 m, -45 deg off the wall's normal"
+    assert infos[:2] == [f'trial 3 started at {where}',
+                         f'trial 3 ended (missed) at {where}; reset:=drive: the robot stays '
+                         'there'], infos
+
+
 def _logged(node: Node, level: str, monkeypatch: pytest.MonkeyPatch) -> list[str]:
     """The texts a node logs at one level from now on."""
     emitted: list[str] = []
