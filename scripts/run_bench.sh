@@ -9,13 +9,16 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh
 LONG=(reset_graph)
+all=()
+for bench in scripts/bench_*.py; do
+  name=${bench#scripts/bench_}
+  all+=("${name%.py}")
+done
 if (($#)); then
   names=("$@")
 else
   names=()
-  for bench in scripts/bench_*.py; do
-    name=${bench#scripts/bench_}
-    name=${name%.py}
+  for name in "${all[@]}"; do
     if [[ " ${LONG[*]} " == *" $name "* ]]; then
       echo "== skipping scripts/bench_$name.py (hours of real-time sessions): make bench ARGS=$name"
     else
@@ -27,7 +30,7 @@ status=0
 for name in "${names[@]}"; do
   bench=scripts/bench_$name.py
   if [[ ! -f $bench ]]; then
-    echo "no benchmark $bench; the benchmarks are: $(cd scripts && ls bench_*.py | sed 's|^bench_||; s|\.py$||' | paste -sd ' ')" >&2
+    echo "no benchmark $bench; the benchmarks are: ${all[*]}" >&2
     status=1
     continue
   fi

@@ -217,24 +217,23 @@ def stop_all(processes: Sequence[Process]) -> None:
     leave nodes running, and a driver killed before its own SIGINT handler ran leaves the
     robot moving with its last command. The stop is bounded anyway (SIGKILL at the end).
     """
-    in_main = threading.current_thread() is threading.main_thread()
-    if in_main:
-        told = []
+    told = []
 
-        def _ignore(signum: int, frame: object) -> None:
-            if not told:
-                told.append(signum)
-                print(f'{signal.Signals(signum).name} while stopping the nodes: ignored; each '
-                      'gets SIGINT, then SIGTERM, then SIGKILL', file=sys.stderr, flush=True)
+    def _ignore(signum: int, frame: object) -> None:
+        if not told:
+            told.append(signum)
+            print(f'{signal.Signals(signum).name} while stopping the nodes: ignored; each '
+                  'gets SIGINT, then SIGTERM, then SIGKILL', file=sys.stderr, flush=True)
 
-        previous = {sig: signal.signal(sig, _ignore) for sig in (signal.SIGINT, signal.SIGTERM)}
+    # Handlers can be set only in the main thread; elsewhere the signals stay as they are.
+    previous = ({sig: signal.signal(sig, _ignore) for sig in (signal.SIGINT, signal.SIGTERM)}
+                if threading.current_thread() is threading.main_thread() else {})
     try:
         for process in reversed(processes):
             process.stop()
     finally:
-        if in_main:
-            for sig, handler in previous.items():
-                signal.signal(sig, handler)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def launch_file(name: str) -> pathlib.Path:
