@@ -15,8 +15,9 @@ learning trial exactly the samples journaled and learned from). With `reset:=dri
 drives itself to a new start after each trial (dock_learning.reset.DriveReset, fed with the
 observations, `odom` and the `hazard/*` topics); if the reset gives up the robot stops and a
 RESET_FAILED event says why. A hazard (`hazard/bumper`, `hazard/cliff`, `hazard/wheel_drop`)
-ends a running trial at once, the robot stopped: a bump as missed (a failure), the others as
-interrupted. A person stays in charge with `~/pause`, `~/resume` and
+ends a running trial at once, the robot stopped: a bump as docked if, dead-reckoned from the
+newest sight, it came at the goal (the bumper can report before a camera frame shows the goal),
+else as missed (a failure); the others as interrupted. A person stays in charge with `~/pause`, `~/resume` and
 `~/end_session` (std_srvs/Trigger).
 With a `checkpoint_dir`, every sample, the agent and the trial log are saved as they happen and
 a restart on the same folder resumes (see dock_learning.online).
@@ -230,8 +231,7 @@ class LearnerNode(Node):
         self._hazards = dict.fromkeys(HAZARDS, False)
         if reset is not None:
             self.create_subscription(Odometry, 'odom', self._on_odom, SENSOR_SUB_QOS)
-        # A hazard ends a trial in either reset mode (a bump as a failure), and a drive reset
-        # acts on it too.
+        # A hazard ends a trial in either reset mode, and a drive reset acts on it too.
         for name in HAZARDS:
             self.create_subscription(Bool, f'hazard/{name}',
                                      lambda msg, name=name: self._on_hazard(name, msg),
@@ -309,7 +309,12 @@ class LearnerNode(Node):
                                         yaw))
 
     def _on_hazard(self, name: str, msg: Bool) -> None:
+        pressed = bool(msg.data) and not self._hazards[name]
         self._hazards[name] = bool(msg.data)
+        if pressed:
+            # At once, not at the next command tick: the wheels stop within the sensor frame,
+            # and a bump's place is dead-reckoned from the sight to this moment.
+            self._on_command()
 
     @_whole
     def _on_clock_jump(self, jump: TimeJump) -> None:

@@ -5,8 +5,9 @@
 the command to keep sending (`command`). A trial starts when the square is seen inside the
 state space; while it is not seen the robot searches, turning in 10 degree steps (Section V.B).
 A trial ends at the goal, on leaving the state space (the square lost for `lost_limit` decisions
-counts as leaving it), at the step limit, on a bump (missed, a failure), or interrupted when
-observations stop arriving or on a cliff or wheel drop.
+counts as leaving it), at the step limit, on a bump (docked if it came at the goal, else missed,
+a failure: see command), or interrupted when observations stop arriving or on a cliff or wheel
+drop.
 Rewards come from the perceptions alone, as on the real robot (Table IV).
 
 Never uncommanded motion: an observation is fresh by its arrival time on the caller's clock
@@ -49,7 +50,8 @@ import numpy as np
 from dock_learning.agent import Agent
 from dock_learning.algorithms import load_agent
 from dock_learning.errors import DockLearningError, SampleError
-from dock_task.task import Control, Outcome, Search, TaskConfig, terminal_outcome
+from dock_task.task import (Control, contact_state, Outcome, Search, TaskConfig,
+                            terminal_outcome)
 
 __all__ = ['Checkpoint', 'CheckpointError', 'Outcome', 'OnlineTrials', 'Reporter',
            'TrialConfig', 'TrialEvent', 'Transition']
@@ -481,8 +483,10 @@ class OnlineTrials:
 
         clock: see observe; odom (x, y, yaw) goes to the drive reset while it runs, and so
         does hazard (an active one's name: 'bumper', 'cliff', 'wheel_drop'). A hazard ends a
-        trial at once, the robot stopped: a bump as a failure (the robot met the wall or
-        something else before the goal: the fail reward, terminated), a cliff or a wheel drop
+        trial at once, the robot stopped: a bump at the state dead-reckoned from the newest
+        sight (dock_task's contact_state), docked if that is at the goal (the bumper came
+        before a camera frame showed it), else a failure (the robot met the wall or something
+        else before the goal: the fail reward, terminated); a cliff or a wheel drop
         interrupted (no sample of the step: the agent did not cause it).
         """
         fresh = self._fresh(t if clock is None else clock)
@@ -491,7 +495,8 @@ class OnlineTrials:
         if self._phase == _Phase.RESETTING:
             return self._reset_command(t, fresh, odom, hazard)
         if self._phase == _Phase.TRIAL and hazard is not None:
-            return (0.0, 0.0), self._end_on_hazard(t, fresh, hazard)
+            return (0.0, 0.0), self._end_on_hazard(t, t if clock is None else clock, fresh,
+                                                   hazard)
         if not fresh:
             events = self._end(t, Outcome.INTERRUPTED, 0.0, None, terminated=False,
                                reason=self._stale_reason()) \
@@ -503,13 +508,23 @@ class OnlineTrials:
             return self._search_command(t), []
         return self._command, []
 
-    def _end_on_hazard(self, t: float, fresh: bool, hazard: str) -> list[Event]:
+    def _end_on_hazard(self, t: float, clock: float, fresh: bool, hazard: str) -> list[Event]:
+        c = self.config
         if hazard != 'bumper':
             return self._end(t, Outcome.INTERRUPTED, 0.0, None, terminated=False,
                              reason=f'{hazard.replace("_", " ")} during the trial')
-        seen = fresh and self._obs.visible
-        next_obs = np.array([self._obs.alpha, self._obs.distance]) if seen else self._state
-        return self._end(t, Outcome.MISSED, self.config.fail_reward, next_obs, terminated=True,
+        if fresh and self._obs.visible:
+            speed, turn_rate = self._command
+            next_obs = np.array(contact_state(self._obs.alpha, self._obs.distance, speed,
+                                              turn_rate, clock - self._obs.arrived))
+        else:
+            next_obs = self._state
+        if next_obs is not None and terminal_outcome(*next_obs, c) == Outcome.DOCKED:
+            return self._end(t, Outcome.DOCKED, c.goal_reward, next_obs, terminated=True,
+                             reason=f'touched the dock at the goal (bumper): alpha '
+                                    f'{math.degrees(next_obs[0]):.1f} deg, distance '
+                                    f'{next_obs[1]:.3f} m, dead-reckoned from the last sight')
+        return self._end(t, Outcome.MISSED, c.fail_reward, next_obs, terminated=True,
                          reason='bumped into something before the goal (bumper)')
 
     def _reset_command(self, t: float, fresh: bool, odom: tuple[float, float, float] | None,

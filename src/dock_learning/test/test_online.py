@@ -13,6 +13,7 @@ import pytest
 from dock_learning.algorithms import make_agent
 from dock_learning.online import (Checkpoint, CheckpointError, OnlineTrials, Outcome,
                                   Transition, TrialConfig, TrialEvent)
+from dock_task.task import contact_state, terminal_outcome
 
 LOW = np.array([-math.radians(80), 0.0])
 HIGH = np.array([math.radians(80), 3.0])
@@ -484,7 +485,8 @@ def test_a_bump_ends_a_trial_as_missed_with_the_fail_reward_then_the_reset_begin
     online.decide(0.0)
     online.observe(1.0, True, 0.05, 0.9)
     online.decide(1.0)
-    assert online.command(1.1)[0][0] > 0
+    online_command = online.command(1.1)[0]
+    assert online_command[0] > 0
     online.observe(1.2, True, 0.06, 0.85)
     command, events = online.command(1.25, hazard='bumper')
     assert command == (0.0, 0.0)
@@ -492,10 +494,50 @@ def test_a_bump_ends_a_trial_as_missed_with_the_fail_reward_then_the_reset_begin
     assert ended.outcome == Outcome.MISSED and 'bump' in ended.reason and ended.steps == 2
     last = json.loads(journal_lines(tmp_path)[-1])
     assert last['reward'] == CONFIG.fail_reward and last['terminated']
-    assert last['next_obs'] == [0.06, 0.85]
+    # Where the bump came: 0.05 s after the last sight, dead-reckoned along the approach.
+    assert last['next_obs'] == pytest.approx(list(contact_state(
+        0.06, 0.85, *online_command, 0.05)))
+    assert last['next_obs'][1] < 0.85
     assert reset.begun == [(1.25, Outcome.MISSED)] and online.resetting
     assert online.command(1.3, hazard='bumper') == ((-0.1, 0.0), [])
     assert reset.steps[-1][3] == 'bumper', 'the reset is told of the bump and backs off'
+
+
+@pytest.mark.parametrize('alpha_deg, distance, outcome', [
+    (1.0, 0.188, Outcome.DOCKED), (8.0, 0.188, Outcome.MISSED), (1.0, 0.25, Outcome.MISSED)])
+def test_a_bump_at_the_goal_before_a_frame_shows_it_is_docked(
+        tmp_path, alpha_deg: float, distance: float, outcome: Outcome) -> None:
+    """The bumper 0.1 s after a sight 0.188 m out, the square ahead: the robot is at the goal.
+
+    Table IV's goal (0.18 m from the centre) is 0.01 m in front of the body: the bump is the
+    arrival, docked with the goal reward at the dead-reckoned state; off the goal's bearing, or
+    too far out to have reached the goal, it stays a failure.
+    """
+    online = OnlineTrials.resume(Checkpoint(tmp_path), agent(), CONFIG)
+    online.observe(0.0, True, 0.0, 0.5)
+    online.decide(0.0)
+    online.observe(1.0, True, math.radians(alpha_deg), distance)
+    online.decide(1.0)
+    command, events = online.command(1.1, hazard='bumper')
+    assert command == (0.0, 0.0)
+    ended = trial_events(events)[-1]
+    assert ended.outcome == outcome and '(bumper)' in ended.reason
+    last = json.loads(journal_lines(tmp_path)[-1])
+    assert last['terminated'] and last['reward'] == (
+        CONFIG.goal_reward if outcome == Outcome.DOCKED else CONFIG.fail_reward)
+    assert (terminal_outcome(*last['next_obs'], CONFIG) == Outcome.DOCKED) == (
+        outcome == Outcome.DOCKED), 'the sample agrees with the task reward of its next state'
+
+
+def test_a_bump_long_after_the_last_sight_is_not_docked(tmp_path) -> None:
+    """A sight older than obs_timeout_s says nothing of where the bump came: a failure."""
+    online = OnlineTrials.resume(Checkpoint(tmp_path), agent(), CONFIG)
+    online.observe(0.0, True, 0.0, 0.5)
+    online.decide(0.0)
+    online.observe(1.0, True, 0.0, 0.19)
+    online.decide(1.0)
+    _, events = online.command(1.0 + CONFIG.obs_timeout_s + 0.1, hazard='bumper')
+    assert [e.outcome for e in trial_events(events)] == [Outcome.MISSED]
 
 
 @pytest.mark.parametrize('hazard', ['cliff', 'wheel_drop'])

@@ -13,7 +13,9 @@ Table IV of the paper, as this project reads it (docs/algorithms.md has every re
 | Vr fixed to either -5 deg/s or 5 deg/s | `Control.turn_rate_deg_s` = 5 |
 
 The robot arrives when its distance falls to the goal distance: docked if the bearing is then
-within the goal's, missed otherwise (a failure, rewarded as leaving the state space).
+within the goal's, missed otherwise (a failure, rewarded as leaving the state space). A bump
+ends a trial at the state dead-reckoned from the newest sight (`contact_state`): docked if that
+is at the goal, missed otherwise.
 The step reward has two readings (`step_reward_reading`): -1 every decision ('constant', the
 default), or -1 times the share of the steps still to go ('steps_to_go').
 """
@@ -26,8 +28,8 @@ import math
 
 import numpy as np
 
-__all__ = ['Control', 'Outcome', 'STEP_REWARD_READINGS', 'Search', 'TaskConfig', 'task_reward',
-           'terminal_outcome']
+__all__ = ['Control', 'Outcome', 'STEP_REWARD_READINGS', 'Search', 'TaskConfig', 'contact_state',
+           'task_reward', 'terminal_outcome']
 
 STEP_REWARD_READINGS = ('constant', 'steps_to_go')
 """Readings of Table IV's step reward, "decreases as the number of the steps to the goal
@@ -165,6 +167,25 @@ def terminal_outcome(alpha: float, distance: float, task: TaskConfig) -> Outcome
     if abs(alpha) > math.radians(task.alpha_limit_deg) or distance > task.distance_limit_m:
         return Outcome.LEFT_STATE_SPACE
     return None
+
+
+def contact_state(alpha: float, distance: float, speed_m_s: float, turn_rate_rad_s: float,
+                  age_s: float) -> tuple[float, float]:
+    """The state (alpha, distance) where the bumper met something, age_s after the newest sight.
+
+    A camera frame comes every 0.1 s and reaches the learner after perception, the bumper within
+    a sensor frame (15 ms on a Roomba). Table IV's goal, 0.18 m from the robot's centre, is 0.01
+    m in front of a 0.17 m body facing the wall: driving at 0.1 m/s, the robot touches the wall
+    about 0.1 s after reaching the goal, so the bump often arrives before a frame shows the goal.
+    Where the robot then was is one step of the kinematics d' = -v cos(alpha), alpha' = v
+    sin(alpha) / d - omega from the sight (under 0.5 s old: the step is short). age_s counts from
+    the sight's arrival, not its camera frame, so the distance comes out high by the speed times
+    perception's latency (0.1 m/s x 30 ms = 3 mm): a bump just at the goal's edge is missed.
+    """
+    age_s = max(age_s, 0.0)
+    next_alpha = alpha + (speed_m_s * math.sin(alpha) / max(distance, 1e-6)
+                          - turn_rate_rad_s) * age_s
+    return next_alpha, max(distance - speed_m_s * math.cos(alpha) * age_s, 0.0)
 
 
 def task_reward(next_obs: np.ndarray, task: TaskConfig) -> tuple[np.ndarray, np.ndarray]:

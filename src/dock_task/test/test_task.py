@@ -10,7 +10,8 @@ import pytest
 
 from dock_task.grids import Grid, GridError, make_grid
 from dock_task.starts import START_PRESETS, StartDistribution
-from dock_task.task import Control, Outcome, Search, task_reward, TaskConfig, terminal_outcome
+from dock_task.task import (contact_state, Control, Outcome, Search, task_reward, TaskConfig,
+                            terminal_outcome)
 
 TASK = TaskConfig()
 
@@ -35,6 +36,38 @@ def test_terminal_outcome_follows_table_iv(alpha_deg: float, distance: float,
                                           outcome: Outcome | None) -> None:
     """Arrival at 0.18 m docks within +-5 deg and misses outside; beyond 80 deg or 3 m fails."""
     assert terminal_outcome(math.radians(alpha_deg), distance, TASK) == outcome
+
+
+@pytest.mark.parametrize('alpha_deg, distance, turn_deg_s', [
+    (0.0, 0.19, 5.0), (4.0, 0.2, -5.0), (-30.0, 0.5, 5.0), (60.0, 1.0, 0.0)])
+def test_contact_state_follows_the_robot_that_drove_on_from_the_sight(
+        alpha_deg: float, distance: float, turn_deg_s: float) -> None:
+    """Dead-reckoned 0.1 s on, the state is the one a robot driving the arc would see.
+
+    The robot's pose is put where the sight says (the square at the origin), driven 0.1 s on an
+    arc at 0.1 m/s, and its bearing and distance measured again.
+    """
+    speed, omega, dt = 0.1, math.radians(turn_deg_s), 0.1
+    alpha = math.radians(alpha_deg)
+    x, y, theta = -distance * math.cos(alpha), -distance * math.sin(alpha), 0.0
+    steps = 1000
+    for _ in range(steps):
+        x += speed * math.cos(theta) * dt / steps
+        y += speed * math.sin(theta) * dt / steps
+        theta += omega * dt / steps
+    true_alpha = math.remainder(math.atan2(-y, -x) - theta, 2 * math.pi)
+    next_alpha, next_distance = contact_state(alpha, distance, speed, omega, dt)
+    assert next_distance == pytest.approx(math.hypot(x, y), abs=1e-4)
+    assert next_alpha == pytest.approx(true_alpha, abs=math.radians(0.1))
+    assert abs(next_distance - distance) > 0.004, 'the robot did drive on'
+
+
+def test_a_contact_at_the_goal_is_docked_and_one_before_it_is_not() -> None:
+    """Table IV's goal is 0.01 m in front of the body: a bump 0.1 s after a sight at 0.19 m."""
+    assert terminal_outcome(*contact_state(0.0, 0.19, 0.1, 0.0, 0.1), TASK) == Outcome.DOCKED
+    assert terminal_outcome(*contact_state(0.0, 0.25, 0.1, 0.0, 0.1), TASK) is None
+    assert contact_state(0.0, 0.19, 0.1, 0.0, -0.2) == (0.0, 0.19), 'no time runs backwards'
+    assert contact_state(0.0, 0.01, 0.1, 0.0, 0.5)[1] == 0.0, 'a distance stays >= 0'
 
 
 def test_task_reward_is_the_batched_twin_of_terminal_outcome() -> None:
