@@ -17,8 +17,8 @@ observations, `odom` and the `hazard/*` topics); if the reset gives up the robot
 RESET_FAILED event says why. A hazard (`hazard/bumper`, `hazard/cliff`, `hazard/wheel_drop`)
 ends a running trial at once, the robot stopped: a bump as docked if, dead-reckoned from the
 newest sight, it came at the goal (the bumper can report before a camera frame shows the goal),
-else as missed (a failure); the others as interrupted. A person stays in charge with `~/pause`, `~/resume` and
-`~/end_session` (std_srvs/Trigger).
+else as missed (a failure); the others as interrupted. A person stays in charge with
+`~/pause`, `~/resume` and `~/end_session` (std_srvs/Trigger).
 With a `checkpoint_dir`, every sample, the agent and the trial log are saved as they happen and
 a restart on the same folder resumes (see dock_learning.online).
 """

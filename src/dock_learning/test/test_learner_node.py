@@ -274,6 +274,46 @@ def test_reset_drive_sends_the_reset_commands_with_odometry_and_hazards(
         rig.close()
 
 
+def test_a_bump_stops_the_robot_at_once_and_at_the_goal_is_docked(context: Context) -> None:
+    """The bumper pressed 0.15 s after a sight 0.188 m out, square ahead: docked, stopped now.
+
+    Commands go out once a second (cmd_rate_hz 1), so only the node acting on the bumper itself,
+    not on its next command tick, stops the robot within 0.5 s. Dead-reckoned from the sight,
+    the robot is at the goal: the bump is the arrival (the bumper outran the camera).
+    """
+    node = learner(context, cmd_rate_hz=1.0)
+    rig = Rig(context, node)
+    try:
+        trials, commands = [], []
+        rig.probe.create_subscription(TrialEventMsg, 'dock/trial', trials.append, TRIAL_QOS)
+        rig.probe.create_subscription(Twist, 'cmd_vel',
+                                      lambda m: commands.append((time.monotonic(), m)), 100)
+        bumper = rig.probe.create_publisher(Bool, 'hazard/bumper', LATCHED_QOS)
+        publish = ObservationFeed(rig, distance=0.5)
+        assert rig.spin_until(lambda: min(p.get_subscription_count()
+                                          for p in (*publish.publishers, bumper)) > 0)
+        assert rig.spin_until(lambda: any(t.outcome == TrialEventMsg.OUTCOME_STARTED
+                                          for t in trials), every=publish)
+        assert rig.spin_until(lambda: any(m.linear.x > 0 for _, m in commands), every=publish)
+        publish.distance = 0.188
+        rig.spin_until(lambda: False, 0.2, every=publish)
+        rig.spin_until(lambda: False, 0.15)
+        pressed = time.monotonic()
+        bumper.publish(Bool(data=True))
+        assert rig.spin_until(lambda: any(t.outcome != TrialEventMsg.OUTCOME_STARTED
+                                          for t in trials))
+        ended = trials[-1]
+        assert ended.outcome == TrialEventMsg.OUTCOME_DOCKED, ended.reason
+        assert '(bumper)' in ended.reason and 'dead-reckoned' in ended.reason
+        def stops() -> list[float]:
+            return [at - pressed for at, m in commands if at > pressed and m.linear.x == 0.0]
+
+        assert rig.spin_until(lambda: bool(stops()), 3.0), 'a stop after the press'
+        assert stops()[0] < 0.5, f'the stop came {stops()[0]:.2f} s after the press'
+    finally:
+        rig.close()
+
+
 def test_the_policy_update_waits_with_the_robot_stopped(context: Context, monkeypatch) -> None:
     """reset:=drive, a trial docked on an observation: the update runs after a zero command.
 
