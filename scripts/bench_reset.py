@@ -3,10 +3,10 @@
 A session is the robot's side of the graph in a closed loop over dock_sim's world, in pure
 Python at learner_node's cadence: `OnlineTrials` (observations at 10 Hz, a decision every
 control period, the command every 0.1 s), `DriveReset` between trials (reset:=drive: the
-robot is never moved by the world, the wall is solid, a bump during a trial ends it as missed
-with the fail reward, as learner_node does on hazard/bumper)
-or a teleport to a new start (reset:=teleport). Observations are the true state, visible when
-the camera preset sees the whole square. Time is simulated robot time.
+robot is never moved by the world, the wall is solid, a bump during a trial ends it as
+learner_node does on hazard/bumper: docked if dead-reckoned at the goal, else missed with the
+fail reward) or a teleport to a new start (reset:=teleport). Observations are the true state,
+visible when the camera preset sees the whole square. Time is simulated robot time.
 
 Per session of `--trials` learning trials (20 greedy evaluation trials after every 5):
 reset time per trial, the reached starts against the start distribution, interventions (a
@@ -145,7 +145,7 @@ def session(mode: str, seed: int, preset: str, camera: str, learning_trials: int
             if not resetting and tick % round(task.control_period_s / TICK_S) == 0:
                 trial_events(trials.decide(t))
             if not resetting:
-                # As learner_node: a bump in a trial ends it as missed (the fail reward).
+                # As learner_node: a bump in a trial ends it (dock_learning.online.command).
                 command, events = trials.command(t, hazard=hazard)
                 trial_events(events)
         robot.drive(*command, TICK_S)

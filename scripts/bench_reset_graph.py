@@ -188,7 +188,7 @@ def row(s: dict[str, Any]) -> list[Any]:
                for k in ('to_90_robot_s', 'to_90_learning_robot_s')]
     drive = s['reset'] == 'drive' and resets.size
     ends = trial_ends(s['events'])
-    # learner_node's reason for a trial a bump ended (dock_learning.online: missed, a failure).
+    # learner_node's reason for a trial a bump ended (dock_learning.online: docked or missed).
     bumps = sum('(bumper)' in e['reason'] for e in ends)
     return [
         label(s['algorithm']), s['reset'], s['seed'], *minutes, s['learning_trials'],

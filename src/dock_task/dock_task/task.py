@@ -180,7 +180,7 @@ def contact_state(alpha: float, distance: float, speed_m_s: float, turn_rate_rad
     Where the robot then was is one step of the kinematics d' = -v cos(alpha), alpha' = v
     sin(alpha) / d - omega from the sight (under 0.5 s old: the step is short). age_s counts from
     the sight's arrival, not its camera frame, so the distance comes out high by the speed times
-    perception's latency (0.1 m/s x 30 ms = 3 mm): a bump just at the goal's edge is missed.
+    the time from frame to arrival (a few millimetres): a bump just at the goal's edge is missed.
     """
     age_s = max(age_s, 0.0)
     next_alpha = alpha + (speed_m_s * math.sin(alpha) / max(distance, 1e-6)
