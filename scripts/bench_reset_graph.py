@@ -189,11 +189,11 @@ def row(s: dict[str, Any]) -> list[Any]:
     drive = s['reset'] == 'drive' and resets.size
     ends = trial_ends(s['events'])
     # learner_node's reason for a trial a bump ended (dock_learning.online: docked or missed).
-    bumps = sum('(bumper)' in e['reason'] for e in ends)
+    bumps = [e['outcome'] == DOCKED for e in ends if '(bumper)' in e['reason']]
     return [
         label(s['algorithm']), s['reset'], s['seed'], *minutes, s['learning_trials'],
         ' '.join(f"{e['success']:.2f}" for e in s['evaluations']),
-        f'{bumps} of {len(ends)}',
+        f'{len(bumps)} of {len(ends)} ({sum(bumps)} / {len(bumps) - sum(bumps)})',
         f'{np.median(resets):.1f} / {np.percentile(resets, 95):.1f}' if drive else '-',
         (f'{distance.min():.2f}-{distance.max():.2f} m, {np.degrees(alpha.min()):.0f} to '
          f'{np.degrees(alpha.max()):.0f} deg (KS p '
@@ -205,8 +205,8 @@ def row(s: dict[str, Any]) -> list[Any]:
 
 
 HEADER = ['learner', 'reset', 'seed', 'robot min to 90%', 'learning robot min to 90%',
-          'learning trials', 'evaluations (20 greedy trials each)', 'trials ended by a bump',
-          'reset s (median / p95)',
+          'learning trials', 'evaluations (20 greedy trials each)',
+          'trials ended by a bump (docked / missed)', 'reset s (median / p95)',
           'reached starts (distance, alpha)', 'RESET_FAILED', 'teleports by the sim',
           'robot min', 'wall min']
 
