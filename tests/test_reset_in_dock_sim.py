@@ -366,3 +366,27 @@ def test_a_bump_corrects_the_wall_normal_taken_from_the_first_sighting() -> None
     x, y, _ = loop.robot.pose
     assert abs(math.degrees(math.atan2(y, x))) <= START_PRESETS['vicinity'].start_position_deg \
         + 3.0
+
+
+def test_the_normal_is_taken_at_the_sessions_start_not_where_the_first_trial_ended() -> None:
+    """Located at the first start (in front of the square), the first reset aims from there.
+
+    The first trial ends 50 deg off the normal, beside the square; before, the first reset took
+    that as the normal and drove to a start up to 60 deg off it.
+    """
+    for seed in range(5):
+        loop = make_loop(20 + seed)
+        reset = make_reset(20 + seed)
+        loop.robot.reset(np.array([1.2, 0.0, math.pi]))
+        alpha, distance = loop.robot.state()
+        reset.locate(alpha, distance, tuple(loop.robot.pose))
+        assert math.degrees(reset.normal) == pytest.approx(0.0, abs=0.1)
+        phi = math.radians(50)
+        loop.robot.reset(np.array([0.6 * math.cos(phi), 0.6 * math.sin(phi), math.pi + phi]))
+        status, _, _ = loop.run(reset, Outcome.LEFT_STATE_SPACE)
+        assert status.done, status.failed
+        x, y, _ = loop.robot.pose
+        assert abs(math.degrees(math.atan2(y, x))) <= \
+            START_PRESETS['vicinity'].start_position_deg + 3.0, seed
+        reset.locate(0.0, 1.0, (5.0, 5.0, 0.0))
+        assert math.degrees(reset.normal) == pytest.approx(0.0, abs=5.0), 'located once only'

@@ -139,6 +139,9 @@ class DriveResetLike(Protocol):
     def step(self, t: float, obs: tuple[bool, float, float] | None,
              odom: tuple[float, float, float] | None, hazard: str | None) -> ResetStatus: ...
 
+    def locate(self, alpha: float, distance: float, odom: tuple[float, float, float]) -> None:
+        ...
+
 
 class CheckpointError(DockLearningError, OSError):
     """The checkpoint folder cannot be written, or its trial log cannot be read."""
@@ -481,8 +484,9 @@ class OnlineTrials:
                 hazard: str | None = None) -> tuple[tuple[float, float], list[Event]]:
         """The (speed, turn rate) to send at t; stops, and interrupts a trial, on stale data.
 
-        clock: see observe; odom (x, y, yaw) goes to the drive reset while it runs, and so
-        does hazard (an active one's name: 'bumper', 'cliff', 'wheel_drop'). A hazard ends a
+        clock: see observe; odom (x, y, yaw) goes to the drive reset while it runs (and, in a
+        trial, with the square in view, to its locate until it knows the wall), and so does
+        hazard (an active one's name: 'bumper', 'cliff', 'wheel_drop'). A hazard ends a
         trial at once, the robot stopped: a bump at the state dead-reckoned from the newest
         sight (dock_task's contact_state), docked if that is at the goal (the bumper came
         before a camera frame showed it), else a failure (the robot met the wall or something
@@ -506,6 +510,11 @@ class OnlineTrials:
             return (0.0, 0.0), events
         if self._phase == _Phase.SEARCHING:
             return self._search_command(t), []
+        if self._phase == _Phase.TRIAL and self.reset is not None and odom is not None \
+                and self._obs.visible:
+            # The session's first start is in front of the square: where the reset measures
+            # position angles from, until bumps show the wall (dock_learning.reset).
+            self.reset.locate(self._obs.alpha, self._obs.distance, odom)
         return self._command, []
 
     def _end_on_hazard(self, t: float, clock: float, fresh: bool, hazard: str) -> list[Event]:

@@ -31,7 +31,8 @@ view there is no safe way to drive.
 The target is drawn from the start distribution: distance, bearing and position angle from
 the wall's normal. The position angle is not observable from (alpha, distance). With odometry
 the wall's normal is estimated: first as the direction from the square to the robot at the
-session's first sighting (a session starts with the robot in front of the square), then from
+session's first sighting (a session starts with the robot in front of the square: the first
+trial's start, which OnlineTrials hands over with `locate`, else the first reset's), then from
 every bump: a round body touching the wall puts its centre `body_radius_m` from the wall's
 line through the square, which leaves two candidate normals (from a bump while driving
 forward: a round body turning in place cannot bump a wall). A candidate is kept only if the
@@ -462,17 +463,35 @@ class DriveReset:
         distance, alpha = self.target
         return f'({distance:.2f} m, {math.degrees(alpha):.1f} deg)'
 
-    def _square_in_odom(self, odom: tuple[float, float, float]) -> tuple[float, float]:
+    def locate(self, alpha: float, distance: float, odom: tuple[float, float, float]) -> None:
+        """Take the wall's normal from a sighting before the first reset: the session's start.
+
+        A session starts with the robot in front of the square; the first reset begins where
+        the first trial ended, which may be far off the normal (a trial that left the state
+        space ends at up to 80 deg of bearing, often beside the square).
+        """
+        if self.normal is None:
+            self._visited.append((odom[0], odom[1]))
+            self._take_normal(odom, (distance * math.cos(alpha), distance * math.sin(alpha)))
+
+    def _square_in_odom(self, odom: tuple[float, float, float],
+                        square: tuple[float, float] | None = None) -> tuple[float, float]:
+        """The square (in the robot's frame: self._square unless given) in odometry."""
         c, s = math.cos(odom[2]), math.sin(odom[2])
-        sx, sy = self._square
+        sx, sy = self._square if square is None else square
         return odom[0] + c * sx - s * sy, odom[1] + s * sx + c * sy
 
     def _locate(self, odom: tuple[float, float, float] | None) -> None:
-        """Take the wall's normal from the first sighting with odometry."""
+        """Take the wall's normal from the first sighting with odometry, if none came before."""
         if self.normal is None and odom is not None and self._square is not None \
                 and self._seen:
-            sx, sy = self._square_in_odom(odom)
-            self.normal = math.atan2(odom[1] - sy, odom[0] - sx)
+            self._take_normal(odom, self._square)
+
+    def _take_normal(self, odom: tuple[float, float, float],
+                     square: tuple[float, float]) -> None:
+        """The normal as the direction from the square to the robot, both in odometry."""
+        sx, sy = self._square_in_odom(odom, square)
+        self.normal = math.atan2(odom[1] - sy, odom[0] - sx)
 
     def _learn_wall(self, odom: tuple[float, float, float] | None) -> None:
         """A bump: the wall's line through the square is body_radius_m from the centre."""

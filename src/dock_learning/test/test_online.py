@@ -430,6 +430,7 @@ class ScriptedReset:
         self.script = list(script)
         self.begun: list[tuple[float, Outcome]] = []
         self.steps: list[tuple] = []
+        self.located: list[tuple] = []
 
     def begin(self, t: float, outcome: Outcome) -> None:
         self.begun.append((t, outcome))
@@ -437,6 +438,9 @@ class ScriptedReset:
     def step(self, t, obs, odom, hazard) -> Status:
         self.steps.append((t, obs, odom, hazard))
         return self.script.pop(0)
+
+    def locate(self, alpha: float, distance: float, odom) -> None:
+        self.located.append((alpha, distance, odom))
 
 
 def test_a_drive_reset_commands_between_trials_and_journals_nothing(tmp_path) -> None:
@@ -452,6 +456,7 @@ def test_a_drive_reset_commands_between_trials_and_journals_nothing(tmp_path) ->
     assert online.command(t + 0.1, odom=(1.0, 0.0, 0.0), hazard='bumper') == (
         (-0.1, 0.0), [])
     assert reset.steps[0] == (t + 0.1, (True, 0.2, 0.5), (1.0, 0.0, 0.0), 'bumper')
+    assert reset.located == [], 'not located while resetting (the reset sees for itself)'
     assert online.command(t + 0.2)[0] == (0.0, 0.3)
     assert online.command(t + 0.3) == ((0.0, 0.0), []) and not online.resetting
     assert journal_lines(tmp_path) == journaled
@@ -474,6 +479,25 @@ def test_a_reset_that_gives_up_stops_the_robot_and_says_why() -> None:
     online.observe(t + 2, True, 0.0, 1.0)
     assert online.decide(t + 2) == [] and online.command(t + 2) == ((0.0, 0.0), [])
     assert online.unpause(t + 3) and reset.begun[-1] == (t + 3, Outcome.INTERRUPTED)
+
+
+def test_the_first_trial_hands_its_sighting_and_odometry_to_the_reset(tmp_path) -> None:
+    """In a trial, with the square in view and odometry, the reset is told where it is.
+
+    The session's first start is in front of the square: the reset measures position angles
+    from there (dock_learning.reset.DriveReset.locate), not from where the first trial ends.
+    """
+    reset = ScriptedReset([])
+    online = OnlineTrials.resume(Checkpoint(tmp_path), agent(), CONFIG, reset=reset)
+    online.observe(0.0, True, 0.1, 1.2)
+    online.decide(0.0)
+    online.command(0.05)
+    assert reset.located == [], 'no odometry, nothing to locate with'
+    online.command(0.1, odom=(0.5, 0.2, 3.0))
+    assert reset.located == [(0.1, 1.2, (0.5, 0.2, 3.0))]
+    online.observe(0.15, False, 0.0, 0.0)
+    online.command(0.2, odom=(0.5, 0.2, 3.0))
+    assert len(reset.located) == 1, 'not while the square is out of view'
 
 
 def test_a_bump_ends_a_trial_as_missed_with_the_fail_reward_then_the_reset_begins(
