@@ -218,6 +218,27 @@ def render(results: dict[str, Any]) -> str:
                  'trials', HEADER, [row(s) for s in results['sessions']])
 
 
+def session_key(s: dict[str, Any]) -> tuple[str, str, int]:
+    """What tells one session from another in a run: learner, reset, seed."""
+    return s['algorithm'], s['reset'], s['seed']
+
+
+def earlier_sessions(run: dict[str, Any]) -> list[dict[str, Any]]:
+    """The sessions of the earlier JSON of run's robot (none if there is none).
+
+    Refused unless it ran with the same real-time factor and learning trials as run.
+    """
+    path = OUT / f"{run_file(run['robot'])}.json"
+    if not path.exists():
+        return []
+    earlier = json.loads(path.read_text())['results']
+    for key in ('real_time_factor', 'trials'):
+        if earlier[key] != run[key]:
+            raise SystemExit(f'--add: {path.relative_to(ROOT)} has {key} {earlier[key]!r}, '
+                             f'this run {run[key]!r}: its sessions would not compare')
+    return earlier['sessions']
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--algorithms', default=','.join(ALGORITHMS),
@@ -238,6 +259,9 @@ def main() -> None:
                         "the table of an earlier run's JSON")
     parser.add_argument('--docs', action='store_true', help='write the table into '
                         'docs/unattended.md')
+    parser.add_argument('--add', action='store_true', help="keep the earlier run's sessions "
+                        'of the same --robot that this one does not repeat (learner, reset, '
+                        'seed) in its JSON and table')
     args = parser.parse_args()
     if args.table:
         results = json.loads(pathlib.Path(args.table).read_text())['results']
@@ -245,14 +269,17 @@ def main() -> None:
         from dock_sim.bringup import next_domain_id
         rtf = 1.0 if args.robot == 'serial' else args.real_time_factor
         out = OUT / run_file(args.robot)
+        run = {'robot': args.robot, 'real_time_factor': rtf, 'trials': args.trials}
+        earlier = earlier_sessions(run) if args.add else []
         tasks = [(algorithm, reset, args.seed, args.trials, rtf, args.robot,
                   next_domain_id(), out / f'{algorithm}-{reset}', args.max_wall_s)
                  for reset in args.resets.split(',') for algorithm in args.algorithms.split(',')]
         # Sessions in processes of their own (forked before any rclpy), each in its own domain.
         with multiprocessing.get_context('fork').Pool(args.jobs) as pool:
             sessions = pool.starmap(run_session, tasks)
-        results = {'robot': args.robot, 'real_time_factor': rtf, 'trials': args.trials,
-                   'sessions': sessions}
+        again = {session_key(s) for s in sessions}
+        results = {**run, 'sessions': [s for s in earlier if session_key(s) not in again]
+                   + sessions}
     text = render(results)
     print(text)
     robot = results.get('robot', 'sim')
