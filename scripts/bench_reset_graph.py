@@ -29,6 +29,7 @@ import json
 import math
 import multiprocessing
 import pathlib
+import signal
 import time
 from typing import Any
 
@@ -109,6 +110,10 @@ class Session:
 def run_session(algorithm: str, reset: str, seed: int, trials: int, rtf: float, robot: str,
                 domain: int, out: pathlib.Path, max_wall_s: float) -> dict[str, Any]:
     """One graph until 90% or `trials` learning trials; what it measured."""
+    # Ctrl-C makes the pool terminate its workers with SIGTERM, which by default kills this
+    # process before the `finally` below stops the session's nodes (their own process groups,
+    # which the terminal's Ctrl-C does not reach): they would run on, orphaned.
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     from dock_interfaces.msg import DockObservation
     from dock_ros.qos import TRIAL_QOS
     from dock_sim.bringup import graph_env, launch_file, start_launch, stop_all
