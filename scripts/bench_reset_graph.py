@@ -29,7 +29,6 @@ import json
 import math
 import multiprocessing
 import pathlib
-import signal
 import time
 from typing import Any
 
@@ -110,14 +109,14 @@ class Session:
 def run_session(algorithm: str, reset: str, seed: int, trials: int, rtf: float, robot: str,
                 domain: int, out: pathlib.Path, max_wall_s: float) -> dict[str, Any]:
     """One graph until 90% or `trials` learning trials; what it measured."""
-    # Ctrl-C makes the pool terminate its workers with SIGTERM, which by default kills this
-    # process before the `finally` below stops the session's nodes (their own process groups,
-    # which the terminal's Ctrl-C does not reach): they would run on, orphaned.
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
     from dock_interfaces.msg import DockObservation
     from dock_ros.qos import TRIAL_QOS
-    from dock_sim.bringup import graph_env, launch_file, start_launch, stop_all
+    from dock_sim.bringup import exit_on_signals, graph_env, launch_file, start_launch, stop_all
     from dock_sim.ros_probe import Probe
+
+    # On Ctrl-C the pool terminates its workers with SIGTERM, which would kill this one before
+    # the `finally` below stops the session's nodes (in process groups of their own): orphans.
+    exit_on_signals()
 
     out.mkdir(parents=True, exist_ok=True)
     launch = launch_file(LAUNCH[robot])
@@ -271,7 +270,8 @@ def main() -> None:
     if args.table:
         results = json.loads(pathlib.Path(args.table).read_text())['results']
     else:
-        from dock_sim.bringup import next_domain_id
+        from dock_sim.bringup import exit_on_signals, next_domain_id
+        exit_on_signals()
         rtf = 1.0 if args.robot == 'serial' else args.real_time_factor
         out = OUT / run_file(args.robot)
         run = {'robot': args.robot, 'real_time_factor': rtf, 'trials': args.trials}
