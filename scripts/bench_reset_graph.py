@@ -51,12 +51,13 @@ RESET_FAILED, INTERRUPTED = TrialEvent.OUTCOME_RESET_FAILED, TrialEvent.OUTCOME_
 LAUNCH = {'sim': 'sim.launch.xml', 'serial': 'serial_sim.launch.xml'}
 """The graph of each --robot: the simulated robot, or the virtual Roomba through driver_node."""
 NAME = {'sim': 'graph', 'serial': 'graph serial'}
-"""The run's name per --robot: its docs markers, and (as reset_<name>) its JSON and folder."""
+"""A run's default name per --robot: its docs markers, and (as reset_<name>) its JSON and
+folder."""
 
 
-def run_file(robot: str) -> str:
-    """results/bench/<this>.json and the sessions' folder results/bench/<this>/ of a --robot."""
-    return f"reset_{NAME[robot].replace(' ', '_')}"
+def run_file(name: str) -> str:
+    """results/bench/<this>.json and the sessions' folder results/bench/<this>/ of a run."""
+    return f"reset_{name.replace(' ', '_')}"
 
 
 def trial_ends(events: list[dict[str, Any]], interrupted: bool = True) -> list[dict[str, Any]]:
@@ -222,27 +223,6 @@ def render(results: dict[str, Any]) -> str:
                  'trials', HEADER, [row(s) for s in results['sessions']])
 
 
-def session_key(s: dict[str, Any]) -> tuple[str, str, int]:
-    """What tells one session from another in a run: learner, reset, seed."""
-    return s['algorithm'], s['reset'], s['seed']
-
-
-def earlier_sessions(run: dict[str, Any]) -> list[dict[str, Any]]:
-    """The sessions of the earlier JSON of run's robot (none if there is none).
-
-    Refused unless it ran with the same real-time factor and learning trials as run.
-    """
-    path = OUT / f"{run_file(run['robot'])}.json"
-    if not path.exists():
-        return []
-    earlier = json.loads(path.read_text())['results']
-    for key in ('real_time_factor', 'trials'):
-        if earlier[key] != run[key]:
-            raise SystemExit(f'--add: {path.relative_to(ROOT)} has {key} {earlier[key]!r}, '
-                             f'this run {run[key]!r}: its sessions would not compare')
-    return earlier['sessions']
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--algorithms', default=','.join(ALGORITHMS),
@@ -263,9 +243,9 @@ def main() -> None:
                         "the table of an earlier run's JSON")
     parser.add_argument('--docs', action='store_true', help='write the table into '
                         'docs/unattended.md')
-    parser.add_argument('--add', action='store_true', help="keep the earlier run's sessions "
-                        'of the same --robot that this one does not repeat (learner, reset, '
-                        'seed) in its JSON and table')
+    parser.add_argument('--name', help="the run's name: its JSON results/bench/reset_<name>"
+                        ".json, its sessions' folder and its docs markers (default: graph, "
+                        'with --robot serial graph serial; spaces become _ in file names)')
     args = parser.parse_args()
     if args.table:
         results = json.loads(pathlib.Path(args.table).read_text())['results']
@@ -273,25 +253,24 @@ def main() -> None:
         from dock_sim.bringup import exit_on_signals, next_domain_id
         exit_on_signals()
         rtf = 1.0 if args.robot == 'serial' else args.real_time_factor
-        out = OUT / run_file(args.robot)
-        run = {'robot': args.robot, 'real_time_factor': rtf, 'trials': args.trials}
-        earlier = earlier_sessions(run) if args.add else []
+        name = args.name or NAME[args.robot]
+        out = OUT / run_file(name)
         tasks = [(algorithm, reset, args.seed, args.trials, rtf, args.robot,
                   next_domain_id(), out / f'{algorithm}-{reset}', args.max_wall_s)
                  for reset in args.resets.split(',') for algorithm in args.algorithms.split(',')]
         # Sessions in processes of their own (forked before any rclpy), each in its own domain.
         with multiprocessing.get_context('fork').Pool(args.jobs) as pool:
             sessions = pool.starmap(run_session, tasks)
-        again = {session_key(s) for s in sessions}
-        results = {**run, 'sessions': [s for s in earlier if session_key(s) not in again]
-                   + sessions}
+        results = {'robot': args.robot, 'name': name, 'real_time_factor': rtf,
+                   'trials': args.trials, 'sessions': sessions}
     text = render(results)
     print(text)
-    robot = results.get('robot', 'sim')
+    # A JSON written before runs had names is named by its robot.
+    name = results.get('name', NAME[results.get('robot', 'sim')])
     if not args.table:
-        print(f'wrote {write(run_file(robot), results).relative_to(ROOT)}')
+        print(f'wrote {write(run_file(name), results).relative_to(ROOT)}')
     if args.docs:
-        write_docs(NAME[robot], text)
+        write_docs(name, text)
 
 
 if __name__ == '__main__':
