@@ -218,9 +218,11 @@ HEADER = ['learner', 'reset', 'seed', 'robot min to 90%', 'learning robot min to
 
 def render(results: dict[str, Any]) -> str:
     robot = results.get('robot', 'sim')
+    resets = ' and '.join(dict.fromkeys(s['reset'] for s in results['sessions']))
     return table(f"{LAUNCH[robot]} at real_time_factor {results['real_time_factor']:g}, "
-                 f"start preset wide, until {TARGET:.0%} or {results['trials']} learning "
-                 'trials', HEADER, [row(s) for s in results['sessions']])
+                 f"{resets} resets, start preset wide, until {TARGET:.0%} or "
+                 f"{results['trials']} learning trials", HEADER,
+                 [row(s) for s in results['sessions']])
 
 
 def main() -> None:
