@@ -144,6 +144,9 @@ def session(mode: str, seed: int, preset: str, camera: str, learning_trials: int
             trial_events(trials.observe(t, visible, alpha, distance))
             if not resetting and tick % round(task.control_period_s / TICK_S) == 0:
                 trial_events(trials.decide(t))
+            if trials.in_trial and visible and mode != 'teleport':
+                # As OnlineTrials does for learner_node's reset: the normal from the first start.
+                reset.locate(alpha, distance, tuple(robot.pose))
             if not resetting:
                 # As learner_node: a bump in a trial ends it (dock_learning.online.command).
                 command, events = trials.command(t, hazard=hazard)
