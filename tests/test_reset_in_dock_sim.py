@@ -390,3 +390,69 @@ def test_the_normal_is_taken_at_the_sessions_start_not_where_the_first_trial_end
             START_PRESETS['vicinity'].start_position_deg + 3.0, seed
         reset.locate(0.0, 1.0, (5.0, 5.0, 0.0))
         assert math.degrees(reset.normal) == pytest.approx(0.0, abs=5.0), 'located once only'
+
+
+def run_logging_phases(loop: Loop, reset: DriveReset, outcome: Outcome
+                       ) -> tuple[ResetStatus, list[str], list[np.ndarray]]:
+    """loop.run, with the reset's phase and the robot's position at every tick."""
+    phases, positions = [], []
+
+    def watch(lp: Loop) -> str | None:
+        phases.append(reset.phase)
+        positions.append(np.array(lp.robot.pose[:2]))
+        return 'bumper' if lp.robot.bumper else None
+
+    status, _, _ = loop.run(reset, outcome, hazard=watch)
+    return status, phases, positions
+
+
+def test_a_trial_lost_near_the_square_backs_off_from_its_last_sighting() -> None:
+    """The session's first trial loses the square 0.2 m from it: the webcam needs 0.31 m.
+
+    The reset backs off from where the trial's last sighting, carried by odometry, puts the
+    square, and finds it. Before, the first reset had no estimate: it searched where it stood,
+    saw nothing in a full turn and failed (2 of 149 resets a session with the webcam).
+    """
+    for seed in range(5):
+        loop = make_loop(40 + seed, camera='webcam')
+        reset = make_reset(40 + seed, view_alpha_deg=25.0)
+        rng = np.random.default_rng(seed)
+        phi = math.radians(rng.uniform(-10, 10))
+        alpha = math.radians(rng.choice([-1, 1]) * rng.uniform(30, 40))
+        distance = rng.uniform(0.21, 0.25)
+        x, y = distance * math.cos(phi), distance * math.sin(phi)
+        end = np.array([x, y, math.atan2(-y, -x) - alpha])
+        # The last decision drove 0.1 m: the last sighting was from there.
+        loop.robot.reset(end - np.array([0.1 * math.cos(end[2]), 0.1 * math.sin(end[2]), 0.0]))
+        seen_alpha, seen_distance = loop.robot.state()
+        reset.locate(seen_alpha, seen_distance, tuple(loop.robot.pose))
+        loop.robot.reset(end)
+        assert not loop.renderer.square_in_view(loop.robot.pose), 'too near for the webcam'
+        status, phases, _ = run_logging_phases(loop, reset, Outcome.LEFT_STATE_SPACE)
+        assert status.done, (seed, status.failed)
+        assert phases[1] == 'back_off', phases[:3]
+
+
+def test_the_back_off_after_a_lost_trial_is_its_own_not_the_trials_motion() -> None:
+    """After a reset, a trial drives 1 m and loses the square: the next reset backs off 0.3 m.
+
+    Before, the odometry of the whole trial counted as backing off, so it never reversed after
+    a trial that lost the square.
+    """
+    config = ResetConfig()
+    for seed in range(5):
+        loop = make_loop(50 + seed)
+        reset = make_reset(50 + seed)
+        loop.robot.reset(trial_end(loop.rng, Outcome.DOCKED))
+        status, _, _ = loop.run(reset, Outcome.DOCKED)
+        assert status.done, status.failed
+        # The trial: 1 m ahead with a turn, the square lost at the side.
+        for _ in range(50):
+            loop.robot.drive(0.2, math.radians(20.0), TICK_S)
+            loop.t += TICK_S
+        status, phases, positions = run_logging_phases(loop, reset, Outcome.LEFT_STATE_SPACE)
+        assert status.done, (seed, status.failed)
+        # phases[0] is before the reset's first step.
+        backed = next(i for i, p in enumerate(phases[1:], 1) if p != 'back_off')
+        reversed_m = np.linalg.norm(positions[backed] - positions[1])
+        assert reversed_m == pytest.approx(config.reverse_m, abs=0.05), seed

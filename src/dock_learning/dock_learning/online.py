@@ -512,8 +512,8 @@ class OnlineTrials:
             return self._search_command(t), []
         if self._phase == _Phase.TRIAL and self.reset is not None and odom is not None \
                 and self._obs.visible:
-            # The session's first start is in front of the square: where the reset measures
-            # position angles from, until bumps show the wall (dock_learning.reset).
+            # The reset after the trial starts from its last sighting; the session's first
+            # start, in front of the square, gives the wall's normal (dock_learning.reset).
             self.reset.locate(self._obs.alpha, self._obs.distance, odom)
         return self._command, []
 

@@ -257,7 +257,11 @@ class DriveReset:
         the newest odometry pose (x, y, yaw) or None where there is none; hazard the name of
         an active hazard ('bumper', 'cliff', 'wheel_drop') or None.
         """
+        trial_end = self._visit_pending
         self._dead_reckon(t, odom)
+        if trial_end:
+            # The motion carried at a reset's first step is the trial's, not the back-off's.
+            self._travel_m = 0.0
         if self._phase in (_Phase.IDLE, _Phase.DONE, _Phase.FAILED):
             return self._status(_STOP)
         visible = obs is not None and bool(obs[0])
@@ -266,7 +270,6 @@ class DriveReset:
             if visible:
                 self._see(float(obs[1]), float(obs[2]))
         self._locate(odom)
-        trial_end = self._visit_pending
         if trial_end and odom is not None:
             self._visited.append((odom[0], odom[1]))
         self._visit_pending = False
@@ -464,15 +467,22 @@ class DriveReset:
         return f'({distance:.2f} m, {math.degrees(alpha):.1f} deg)'
 
     def locate(self, alpha: float, distance: float, odom: tuple[float, float, float]) -> None:
-        """Take the wall's normal from a sighting before the first reset: the session's start.
+        """A sighting during a trial, with the odometry pose at it.
 
-        A session starts with the robot in front of the square; the first reset begins where
-        the first trial ended, which may be far off the normal (a trial that left the state
-        space ends at up to 80 deg of bearing, often beside the square).
+        The reset after the trial starts from the last one, carried by odometry to where the
+        trial ended: a trial that lost the square, the session's first above all, would
+        otherwise leave it with no estimate, and so with no back-off (near the square a
+        narrow camera sees none of it, and a search there turns in vain). The first sighting
+        also gives the wall's normal: a session starts with the robot in front of the square,
+        while the first reset begins where the first trial ended, which may be far off the
+        normal (a trial that left the state space ends at up to 80 deg of bearing, often
+        beside the square).
         """
+        square = (distance * math.cos(alpha), distance * math.sin(alpha))
         if self.normal is None:
             self._visited.append((odom[0], odom[1]))
-            self._take_normal(odom, (distance * math.cos(alpha), distance * math.sin(alpha)))
+            self._take_normal(odom, square)
+        self._square, self._odom = square, odom
 
     def _square_in_odom(self, odom: tuple[float, float, float],
                         square: tuple[float, float] | None = None) -> tuple[float, float]:
