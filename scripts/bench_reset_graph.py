@@ -8,8 +8,10 @@ wall clock),
 with `reset:=drive` (the robot drives itself to every start; the wall solid) or
 `reset:=teleport` (sim_node puts it at a new start), and 20 greedy evaluation trials after every
 5 learning trials. A session ends at the first evaluation of 90% or after `--trials` learning
-trials. A probe in the session's ROS domain follows dock/trial and sim/ground_truth; sim_node's
-log says whether it ever moved the robot itself.
+trials. `--preset` names the start distribution of sim_node's first start and teleports and of
+the drive reset's targets (`start_preset` of both; `wide` as in sim.yaml, or `vicinity`, the
+Fig. 5 world). A probe in the session's ROS domain follows dock/trial and sim/ground_truth;
+sim_node's log says whether it ever moved the robot itself.
 
 Measured per session, in robot (simulated) time: the minutes until an evaluation first reaches
 90%, all of them and those of learning (each learning trial and the reset after it, what a
@@ -108,7 +110,8 @@ class Session:
 
 
 def run_session(algorithm: str, reset: str, seed: int, trials: int, rtf: float, robot: str,
-                domain: int, out: pathlib.Path, max_wall_s: float) -> dict[str, Any]:
+                preset: str, domain: int, out: pathlib.Path, max_wall_s: float
+                ) -> dict[str, Any]:
     """One graph until 90% or `trials` learning trials; what it measured."""
     from dock_interfaces.msg import DockObservation
     from dock_ros.qos import TRIAL_QOS
@@ -123,7 +126,10 @@ def run_session(algorithm: str, reset: str, seed: int, trials: int, rtf: float, 
     launch = launch_file(LAUNCH[robot])
     params = yaml.safe_load((launch.parents[1] / 'config' / 'sim.yaml').read_text())
     params['/**/learner']['ros__parameters'].update(eval_every=EVAL_EVERY,
-                                                    eval_trials=EVAL_TRIALS)
+                                                    eval_trials=EVAL_TRIALS,
+                                                    start_preset=preset)
+    # The sim's teleports and first start, and the drive reset's targets, from one preset.
+    params['/**/sim']['ros__parameters']['start_preset'] = preset
     (out / 'params.yaml').write_text(yaml.safe_dump(params))
     record = Session()
     probe = Probe(domain, 'bench_reset_graph', use_sim_time=True)
@@ -166,7 +172,7 @@ def run_session(algorithm: str, reset: str, seed: int, trials: int, rtf: float, 
     at_start = [truth[np.argmin(np.abs(truth[:, 0] - s['stamp']))] for s in starts.values()
                 if truth.size]
     return {'algorithm': algorithm, 'reset': reset, 'seed': seed, 'robot': robot,
-            'real_time_factor': rtf,
+            'real_time_factor': rtf, 'preset': preset,
             'stopped_at': why, 'wall_s': time.monotonic() - start,
             'robot_s': record.truth[-1][0] if record.truth else 0.0,
             'to_90_robot_s': reached and reached['robot_s'],
@@ -182,7 +188,7 @@ def run_session(algorithm: str, reset: str, seed: int, trials: int, rtf: float, 
 
 def row(s: dict[str, Any]) -> list[Any]:
     """A session's row of the table."""
-    starts = START_PRESETS['wide']
+    starts = START_PRESETS[preset_of(s)]
     low, high = starts.start_distance_m
     resets = np.array(s['reset_s'])
     reached = s['reached_starts'][1:]  # the first start is the sim's, not a reset's
@@ -216,11 +222,17 @@ HEADER = ['learner', 'reset', 'seed', 'robot min to 90%', 'learning robot min to
           'robot min', 'wall min']
 
 
+def preset_of(s: dict[str, Any]) -> str:
+    """A session's start preset (sessions measured before --preset used wide)."""
+    return s.get('preset', 'wide')
+
+
 def render(results: dict[str, Any]) -> str:
     robot = results.get('robot', 'sim')
     resets = ' and '.join(dict.fromkeys(s['reset'] for s in results['sessions']))
+    presets = ' and '.join(dict.fromkeys(preset_of(s) for s in results['sessions']))
     return table(f"{LAUNCH[robot]} at real_time_factor {results['real_time_factor']:g}, "
-                 f"{resets} resets, start preset wide, until {TARGET:.0%} or "
+                 f"{resets} resets, start preset {presets}, until {TARGET:.0%} or "
                  f"{results['trials']} learning trials", HEADER,
                  [row(s) for s in results['sessions']])
 
@@ -238,6 +250,9 @@ def main() -> None:
     parser.add_argument('--robot', choices=sorted(LAUNCH), default='sim',
                         help='sim: sim.launch.xml; serial: serial_sim.launch.xml, the virtual '
                         'Roomba through driver_node')
+    parser.add_argument('--preset', choices=sorted(START_PRESETS), default='wide',
+                        help="the starts of sim_node's teleports and first start and of the "
+                        'drive reset (start_preset); vicinity: the Fig. 5 world')
     parser.add_argument('--jobs', type=int, default=2, help='sessions run at once')
     parser.add_argument('--max-wall-s', type=float, default=7200.0,
                         help='a session stops after this long whatever happened')
@@ -257,7 +272,7 @@ def main() -> None:
         rtf = 1.0 if args.robot == 'serial' else args.real_time_factor
         name = args.name or NAME[args.robot]
         out = OUT / run_file(name)
-        tasks = [(algorithm, reset, args.seed, args.trials, rtf, args.robot,
+        tasks = [(algorithm, reset, args.seed, args.trials, rtf, args.robot, args.preset,
                   next_domain_id(), out / f'{algorithm}-{reset}', args.max_wall_s)
                  for reset in args.resets.split(',') for algorithm in args.algorithms.split(',')]
         # Sessions in processes of their own (forked before any rclpy), each in its own domain.

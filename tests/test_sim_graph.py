@@ -35,6 +35,26 @@ def test_sim_publishes_camera_and_clock(graph: Graph) -> None:
     assert truth.visible and 1.0 < truth.distance < 2.7
 
 
+def test_start_preset_vicinity_starts_every_trial_in_the_fig5_world(graph: Graph) -> None:
+    """start_preset:=vicinity: the first start and each teleport 0.6-1.5 m from the square.
+
+    The default (wide) starts 1.2-2.6 m away: most of these would fail the bound.
+    """
+    graph.start('dock_sim', 'sim_node', params={**SIM_PARAMS, 'start_preset': 'vicinity'})
+    graph.wait_for_topics(['sim/ground_truth'])
+    trial = graph.publisher('dock/trial', TrialEvent, qos=TRIAL_QOS)
+    starts = [latest_truth(graph)]
+    for n in range(1, 9):
+        trial.publish(TrialEvent(trial=n, outcome=TrialEvent.OUTCOME_TIMED_OUT))
+        # The robot stands still between teleports: a new distance is the new start.
+        graph.spin_until(lambda: abs(latest_truth(graph).distance - starts[-1].distance) > 1e-6,
+                         10.0, f'the teleport after trial {n}')
+        starts.append(latest_truth(graph))
+    distances = [s.distance for s in starts]
+    assert all(0.6 - 1e-6 <= d <= 1.5 + 1e-6 for d in distances), distances
+    assert all(abs(s.alpha) <= math.radians(15.0) + 1e-6 for s in starts)
+
+
 def test_positive_turn_rate_shrinks_a_left_alpha(graph: Graph) -> None:
     """REP-103: angular.z > 0 turns left, so a square on the left (alpha > 0) comes ahead."""
     graph.start('dock_sim', 'sim_node', params=SIM_PARAMS)

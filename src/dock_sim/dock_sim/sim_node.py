@@ -7,9 +7,10 @@ advances it by `physics_period_s` per tick, `real_time_factor` times faster than
 and every other node of the graph follows it with use_sim_time:=true.
 
 When a trial ends (a TrialEvent other than OUTCOME_STARTED), reset:=teleport puts the robot at
-a new random start; reset:=drive never moves it: the robot's own reset behaviour must drive it
-to a new start, and the wall the square hangs on is solid (`hazard/bumper` while the body
-touches it, the wheels stopped until a command moves the robot away).
+a new random start of `start_preset`'s distribution (as is the first); reset:=drive never
+moves it: the robot's own reset behaviour must drive it to a new start, and the wall the square
+hangs on is solid (`hazard/bumper` while the body touches it, the wheels stopped until a
+command moves the robot away).
 
 With robot:=serial the robot is a virtual Roomba behind a pseudo-terminal at `serial_link`,
 driven by driver_node over the Open Interface, real serial bytes included; sim_node then takes
@@ -31,6 +32,7 @@ from dock_interfaces.msg import DockObservation, TrialEvent
 from dock_ros.params import declare_params, Param, ParamError
 from dock_ros.qos import LATCHED_QOS, TRIAL_QOS
 from dock_ros.run import run_node
+from dock_task.starts import START_PRESETS
 from dock_task.task import Outcome
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
@@ -72,6 +74,9 @@ PARAMS = {
     'frame_id': Param('camera_optical_frame', 'frame_id of the images and camera info.'),
     'camera': Param('fisheye', 'fisheye: the ~205 deg equidistant lens; webcam: a 66 deg '
                     'pinhole USB webcam (plumb_bob).', choices=tuple(CAMERA_PRESETS)),
+    'start_preset': Param('wide', 'Start distribution of the first start and the teleports '
+                          '(dock_task.starts.START_PRESETS): wide, 1.2-2.6 m; vicinity, 0.6-1.5 '
+                          'm, the Fig. 5 world.', choices=tuple(START_PRESETS)),
     'reset': Param('teleport', 'teleport: a new random start after each trial; drive: never '
                    'move the robot (its own reset behaviour must), the wall solid.',
                    choices=('teleport', 'drive')),
@@ -104,6 +109,7 @@ class SimParams:
     blur_sigma: float
     frame_id: str
     camera: str
+    start_preset: str
     reset: str
     odom_frame_id: str
     base_frame_id: str
@@ -141,7 +147,8 @@ class SimNode(Node):
                                                     noise_std=p.noise_std,
                                                     blur_sigma=p.blur_sigma,
                                                     max_field_deg=field_deg), rng)
-        self.robot = SimRobot(WorldConfig(), rng, wall=p.reset == 'drive')
+        self.robot = SimRobot(WorldConfig(**dataclasses.asdict(START_PRESETS[p.start_preset])),
+                              rng, wall=p.reset == 'drive')
         self.gate = CommandGate(timeout_s=p.cmd_timeout_s)
         self.roomba = None
         if p.robot == 'serial':
@@ -189,7 +196,8 @@ class SimNode(Node):
         alpha, distance = self.robot.state()
         self.get_logger().info(
             f'simulating at {p.real_time_factor}x real time, camera {p.camera} at '
-            f'{p.camera_rate_hz} Hz, reset:={p.reset}, robot starts at alpha '
+            f'{p.camera_rate_hz} Hz, reset:={p.reset}, starts of preset {p.start_preset}, '
+            'robot starts at alpha '
             f'{math.degrees(alpha):.1f} deg, distance {distance:.2f} m')
 
     def _stamp(self) -> Time:
