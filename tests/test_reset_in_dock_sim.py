@@ -411,7 +411,7 @@ def test_a_trial_lost_near_the_square_backs_off_from_its_last_sighting() -> None
 
     The reset backs off from where the trial's last sighting, carried by odometry, puts the
     square, and finds it. Before, the first reset had no estimate: it searched where it stood,
-    saw nothing in a full turn and failed (2 of 149 resets a session with the webcam).
+    saw nothing in a full turn and failed (2 or 3 of 149 resets in some webcam sessions).
     """
     for seed in range(5):
         loop = make_loop(40 + seed, camera='webcam')
