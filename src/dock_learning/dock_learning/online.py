@@ -281,6 +281,9 @@ class _Obs(NamedTuple):
     visible: bool
     alpha: float
     distance: float
+    latency: float
+    """How long after its stamp it arrived (the receiver's time on the stamp's clock less the
+    stamp), 0 where unknown or beyond obs_timeout_s (clocks apart): the robot moved meanwhile."""
 
 
 Event = TrialEvent | Transition
@@ -432,7 +435,8 @@ class OnlineTrials:
         if visible:
             # A bearing is an angle: 2 pi + 0.02 rad is 0.02 rad.
             alpha = math.remainder(alpha, 2.0 * math.pi)
-        self._obs = _Obs(t, t if arrived is None else arrived, visible, alpha, distance)
+        latency = 0.0 if now is None or not 0.0 <= now - t <= c.obs_timeout_s else now - t
+        self._obs = _Obs(t, t if arrived is None else arrived, visible, alpha, distance, latency)
         if self._phase != _Phase.TRIAL or not visible:
             return []
         outcome = terminal_outcome(alpha, distance, c)
@@ -524,8 +528,10 @@ class OnlineTrials:
                              reason=f'{hazard.replace("_", " ")} during the trial')
         if fresh and self._obs.visible:
             speed, turn_rate = self._command
+            # From the moment of the sight's frame: perception's latency is motion too.
             next_obs = np.array(contact_state(self._obs.alpha, self._obs.distance, speed,
-                                              turn_rate, clock - self._obs.arrived))
+                                              turn_rate,
+                                              clock - self._obs.arrived + self._obs.latency))
         else:
             next_obs = self._state
         if next_obs is not None and terminal_outcome(*next_obs, c) == Outcome.DOCKED:

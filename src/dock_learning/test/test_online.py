@@ -553,6 +553,34 @@ def test_a_bump_at_the_goal_before_a_frame_shows_it_is_docked(
         outcome == Outcome.DOCKED), 'the sample agrees with the task reward of its next state'
 
 
+def test_a_bump_is_dead_reckoned_from_the_sights_frame_not_its_arrival(tmp_path) -> None:
+    """A sight 0.190 m out arrives 0.1 s after its frame; the bump comes 0.01 s later: docked.
+
+    The robot drove on at 0.1 m/s while perception worked, so it touched at about 0.179 m.
+    Counted from the arrival only (as before), the contact was 0.189 m out, a miss: in a loaded
+    graph that called a third of the bumps at the goal failures. A stamp on another clock
+    (beyond obs_timeout_s) is not taken for latency.
+    """
+    online = OnlineTrials.resume(Checkpoint(tmp_path), agent(), CONFIG)
+    online.observe(0.0, True, 0.0, 0.5, arrived=0.0, now=0.0)
+    online.decide(0.0)
+    online.observe(0.9, True, 0.0, 0.190, arrived=1.0, now=1.0)
+    online.decide(1.0)
+    assert online.command(1.0)[0][0] == CONFIG.forward_speed_m_s
+    _, events = online.command(1.01, hazard='bumper')
+    assert [e.outcome for e in trial_events(events)] == [Outcome.DOCKED]
+    assert json.loads(journal_lines(tmp_path)[-1])['next_obs'][1] == pytest.approx(
+        0.190 - CONFIG.forward_speed_m_s * 0.11, abs=1e-3)
+
+    online = OnlineTrials.resume(Checkpoint(tmp_path / 'apart'), agent(), CONFIG)
+    online.observe(0.0, True, 0.0, 0.5, arrived=0.0, now=0.0)
+    online.decide(0.0)
+    online.observe(0.9 - 100.0, True, 0.0, 0.190, arrived=1.0, now=1.0)
+    online.decide(1.0)
+    _, events = online.command(1.01, hazard='bumper')
+    assert [e.outcome for e in trial_events(events)] == [Outcome.MISSED]
+
+
 def test_a_bump_long_after_the_last_sight_is_not_docked(tmp_path) -> None:
     """A sight older than obs_timeout_s says nothing of where the bump came: a failure."""
     online = OnlineTrials.resume(Checkpoint(tmp_path), agent(), CONFIG)

@@ -179,8 +179,9 @@ def contact_state(alpha: float, distance: float, speed_m_s: float, turn_rate_rad
     about 0.1 s after reaching the goal, so the bump often arrives before a frame shows the goal.
     Where the robot then was is one step of the kinematics d' = -v cos(alpha), alpha' = v
     sin(alpha) / d - omega from the sight (under 0.5 s old: the step is short). age_s counts from
-    the sight's arrival, not its camera frame, so the distance comes out high by the speed times
-    the time from frame to arrival (a few millimetres): a bump just at the goal's edge is missed.
+    the sight's camera frame: counted from its arrival, the distance would come out high by the
+    speed times perception's latency (about 0.11 s, 11 mm, in a loaded graph), and a bump at the
+    goal would be missed.
     """
     age_s = max(age_s, 0.0)
     next_alpha = alpha + (speed_m_s * math.sin(alpha) / max(distance, 1e-6)
