@@ -6,7 +6,8 @@ control period, the command every 0.1 s), `DriveReset` between trials (reset:=dr
 robot is never moved by the world, the wall is solid, a bump during a trial ends it as
 learner_node does on hazard/bumper: docked if dead-reckoned at the goal, else missed with the
 fail reward) or a teleport to a new start (reset:=teleport). Observations are the true state,
-visible when the camera preset sees the whole square. Time is simulated robot time.
+visible when the camera preset sees the whole square, `--latency-s` after it (stamped with its
+time, as perception's observations are with their frame's). Time is simulated robot time.
 
 Per session of `--trials` learning trials (20 greedy evaluation trials after every 5):
 reset time per trial, the reached starts against the start distribution, interventions (a
@@ -61,8 +62,12 @@ rewards it observes."""
 
 
 def session(mode: str, seed: int, preset: str, camera: str, learning_trials: int,
-            algorithm: str, goal_distance_m: float) -> dict[str, Any]:
-    """One learning session; returns its trial log, resets and evaluations."""
+            algorithm: str, goal_distance_m: float, latency_s: float = 0.0) -> dict[str, Any]:
+    """One learning session; returns its trial log, resets and evaluations.
+
+    latency_s: each observation reaches the learner and the reset this long after the state it
+    shows (a multiple of the 0.1 s tick), stamped with that state's time, as perception's do.
+    """
     rng = np.random.default_rng(seed)
     starts = START_PRESETS[preset]
     world = WorldConfig(**dataclasses.asdict(starts), goal_distance_m=goal_distance_m)
@@ -92,6 +97,7 @@ def session(mode: str, seed: int, preset: str, camera: str, learning_trials: int
     to_90_s = to_90_learning_s = None
     interventions = 0
     bumped_trials: set[int] = set()
+    pending: collections.deque = collections.deque()
     wall_start = time.perf_counter()
 
     def trial_events(events: list) -> None:
@@ -119,8 +125,10 @@ def session(mode: str, seed: int, preset: str, camera: str, learning_trials: int
                 robot.reset()
 
     while len(evaluations) < learning_trials // task.eval_every and t < MAX_ROBOT_S:
-        alpha, distance = robot.state()
-        visible = renderer.square_in_view(robot.pose)
+        pending.append((t, renderer.square_in_view(robot.pose), *robot.state()))
+        seen_t, visible, alpha, distance = pending[0]
+        if t - seen_t >= latency_s - 1e-9:
+            pending.popleft()
         command = (0.0, 0.0)
         if resetting:
             status = reset.step(t, (visible, alpha, distance), tuple(robot.pose),
@@ -141,7 +149,7 @@ def session(mode: str, seed: int, preset: str, camera: str, learning_trials: int
             hazard = 'bumper' if robot.bumper else None
             if hazard and trials.in_trial:
                 bumped_trials.add(trials.trial)
-            trial_events(trials.observe(t, visible, alpha, distance))
+            trial_events(trials.observe(seen_t, visible, alpha, distance, arrived=t, now=t))
             if not resetting and tick % round(task.control_period_s / TICK_S) == 0:
                 trial_events(trials.decide(t))
             if trials.in_trial and visible and mode != 'teleport':
@@ -157,7 +165,8 @@ def session(mode: str, seed: int, preset: str, camera: str, learning_trials: int
             learning_s += TICK_S
         tick += 1
     return {'mode': mode, 'seed': seed, 'preset': preset, 'camera': camera,
-            'algorithm': algorithm, 'goal_distance_m': goal_distance_m, 'robot_s': t,
+            'algorithm': algorithm, 'goal_distance_m': goal_distance_m,
+            'latency_s': latency_s, 'robot_s': t,
             'to_90_robot_s': to_90_s, 'to_90_learning_robot_s': to_90_learning_s,
             'evaluations': evaluations, 'resets': resets, 'interventions': interventions,
             'bumps_in_trials': len(bumped_trials), 'trials': log,
@@ -280,6 +289,9 @@ def main() -> None:
     parser.add_argument('--goal-distance', type=float, default=TaskConfig.goal_distance_m,
                         help="the goal's distance, m (Table IV's by default; a camera that "
                         'cannot see the square there needs a farther one)')
+    parser.add_argument('--latency-s', type=float, default=0.0,
+                        help='observations reach the learner this long after their frame (a '
+                        'multiple of 0.1 s; perception in a loaded graph: about 0.1)')
     parser.add_argument('--name', default='reset', help='results/bench/NAME.json')
     parser.add_argument('--table', metavar='JSON', help='only print (and with --docs write) '
                         "the tables of an earlier run's results/bench/NAME.json")
@@ -290,6 +302,10 @@ def main() -> None:
     parser.add_argument('--visibility', action='store_true', help='only measure where each '
                         'camera preset sees the square; writes results/bench/camera_view.json')
     args = parser.parse_args()
+    if not 0 <= args.latency_s <= 1 or abs(args.latency_s / TICK_S - round(
+            args.latency_s / TICK_S)) > 1e-9:
+        parser.error(f'--latency-s must be a multiple of {TICK_S} s in [0, 1], got '
+                     f'{args.latency_s}')
     if args.visibility:
         views = {camera: visibility(camera) for camera in CAMERA_PRESETS}
         print(table('share of the state space with the whole square in view (position 0)',
@@ -321,7 +337,8 @@ def measure(args: argparse.Namespace, algorithms: list[str]) -> dict[str, Any]:
     """Every configuration's sessions and their summaries, as results/bench/NAME.json holds."""
     configs = [(algorithm, camera, mode) for algorithm in algorithms
                for camera in args.cameras.split(',') for mode in args.modes.split(',')]
-    tasks = [(mode, seed, args.preset, camera, args.trials, algorithm, args.goal_distance)
+    tasks = [(mode, seed, args.preset, camera, args.trials, algorithm, args.goal_distance,
+              args.latency_s)
              for algorithm, camera, mode in configs for seed in range(args.seeds)]
     # Sessions are independent: one per core, each single-threaded (dock_learning sets BLAS).
     with multiprocessing.Pool(args.jobs or os.cpu_count()) as pool:
@@ -332,7 +349,8 @@ def measure(args: argparse.Namespace, algorithms: list[str]) -> dict[str, Any]:
             algorithm, camera, mode)]
         summary[f'{algorithm}/{camera}/{mode}'] = summarise(runs, args.preset)
     return {'algorithms': algorithms, 'preset': args.preset,
-            'goal_distance_m': args.goal_distance, 'learning_trials': args.trials,
+            'goal_distance_m': args.goal_distance, 'latency_s': args.latency_s,
+            'learning_trials': args.trials,
             'seeds': args.seeds, 'summary': summary, 'sessions': sessions}
 
 
@@ -340,6 +358,8 @@ def render(results: dict[str, Any]) -> str:
     """The run's two tables: per configuration, and each session's evaluations."""
     title = (f"{results['learning_trials']} learning trials per session, {results['seeds']} "
              f"seeds, preset {results['preset']}, goal within {results['goal_distance_m']:g} m")
+    if results.get('latency_s'):
+        title += f", observations {results['latency_s']:g} s after their frame"
     return table(title, HEADER, rows(results['summary'])) + '\n' + table(
         'greedy success of each evaluation (20 trials) after 5, 10, ... learning trials',
         ['learner', 'camera', 'reset', 'seed', 'evaluations', 'learning trials ended'],
