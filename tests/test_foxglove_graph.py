@@ -26,6 +26,7 @@ from graph_harness import Graph, GraphError
 
 SCHEMAS = {'/camera/image': 'foxglove.CompressedImage',
            '/dock/debug_image': 'foxglove.CompressedImage',
+           '/camera/calibration': 'foxglove.CameraCalibration',
            '/dock/scene': 'foxglove.SceneUpdate'}
 
 
@@ -108,6 +109,9 @@ def test_foxglove_client_receives_every_channel(graph: Graph) -> None:
         assert start >= 0, f'{topic}: no JPEG in the message'
         image = cv2.imdecode(np.frombuffer(payload[start:], np.uint8), cv2.IMREAD_COLOR)
         assert image is not None and image.shape == (480, 640, 3), topic
+    # The simulator's fisheye (ROS: equidistant) under Foxglove's name for it.
+    calibration = received['/camera/calibration'][-1]
+    assert b'kannala_brandt' in calibration and b'camera_optical_frame' in calibration
     scene = next(s for s in received['/dock/scene'] if b'robot' in s)
     for entity in (b'square', b'limits', b'paths', b'robot', b'trial 1 (learning)'):
         assert entity in scene, entity

@@ -7,6 +7,8 @@ robot on any install, without ROS on the viewing side. Channels:
 - `/camera/image`, `/dock/debug_image` (foxglove.CompressedImage, JPEG): camera/image_raw and
   perception's image with the detection drawn, at most `image_rate_hz`, subscribed on the graph
   only while a client watches them;
+- `/camera/calibration` (foxglove.CameraCalibration): camera/camera_info, at the same rate, for
+  the Image panel (which places an image by its calibration) and the 3D panel's camera;
 - `/dock/observation`, `/sim/ground_truth` (JSON): visible, alpha in degrees, distance in metres;
 - `/cmd_vel` (JSON): forward speed and turn rate in degrees per second;
 - `/dock/trial` (JSON): trial, outcome by name, steps, return, learning, reason;
@@ -33,20 +35,24 @@ from dock_ros.params import declare_params, Param
 from dock_ros.qos import SENSOR_SUB_QOS, TRIAL_QOS
 from dock_ros.run import run_node
 from dock_task.task import Outcome, TaskConfig
-from foxglove.channels import CompressedImageChannel, SceneUpdateChannel
-from foxglove.messages import CompressedImage, Timestamp
+from foxglove.channels import (CameraCalibrationChannel, CompressedImageChannel,
+                               SceneUpdateChannel)
+from foxglove.messages import CameraCalibration, CompressedImage, Timestamp
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import CameraInfo, Image
 
 from dock_viz.scene import scene_update
 from dock_viz.topdown import PathTracker
 
-CHANNELS = ('/camera/image', '/dock/debug_image', '/dock/observation', '/sim/ground_truth',
-            '/cmd_vel', '/dock/trial', '/dock/scene')
+CHANNELS = ('/camera/image', '/dock/debug_image', '/camera/calibration', '/dock/observation',
+            '/sim/ground_truth', '/cmd_vel', '/dock/trial', '/dock/scene')
 """Every channel the node advertises."""
+
+# ROS's name of OpenCV's fisheye model (REP-104) is Foxglove's kannala_brandt; the others match.
+_FOXGLOVE_DISTORTION = {'equidistant': 'kannala_brandt'}
 
 _OBSERVATION_SCHEMA = {'type': 'object', 'properties': {
     'visible': {'type': 'boolean'}, 'partial': {'type': 'boolean'},
@@ -93,6 +99,8 @@ class FoxgloveNode(Node):
             'camera/image_raw': CompressedImageChannel('/camera/image', context=ctx),
             'dock/debug_image': CompressedImageChannel('/dock/debug_image', context=ctx)}
         self._last_image_ns = dict.fromkeys(self._images, -self._image_period_ns)
+        self._calibration = CameraCalibrationChannel('/camera/calibration', context=ctx)
+        self._last_calibration_ns = -self._image_period_ns
         self._observation = foxglove.Channel('/dock/observation', schema=_OBSERVATION_SCHEMA,
                                              context=ctx)
         self._truth = foxglove.Channel('/sim/ground_truth', schema=_OBSERVATION_SCHEMA,
@@ -115,6 +123,8 @@ class FoxgloveNode(Node):
             self.create_subscription(Twist, 'cmd_vel', self._on_cmd_vel, 10)
         self.create_subscription(TrialEvent, 'dock/trial', self._on_dock_trial, TRIAL_QOS)
         self.create_subscription(Odometry, 'odom', self._on_odom, 10)
+        self.create_subscription(CameraInfo, 'camera/camera_info', self._on_camera_info,
+                                 SENSOR_SUB_QOS)
         self.create_timer(1.0 / p['scene_rate_hz'], self._on_scene_timer,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'serving Foxglove on ws://{p["host"]}:{self.port} '
@@ -143,6 +153,19 @@ class FoxgloveNode(Node):
         channel.log(CompressedImage(timestamp=Timestamp(sec=stamp.sec, nsec=stamp.nanosec),
                                     frame_id=msg.header.frame_id, data=jpeg.tobytes(),
                                     format='jpeg'), log_time=now)
+
+    def _on_camera_info(self, msg: CameraInfo) -> None:
+        now = self._now_ns()
+        if (not self._calibration.has_sinks()
+                or now - self._last_calibration_ns < self._image_period_ns):
+            return
+        self._last_calibration_ns = now
+        stamp = msg.header.stamp
+        self._calibration.log(CameraCalibration(
+            timestamp=Timestamp(sec=stamp.sec, nsec=stamp.nanosec),
+            frame_id=msg.header.frame_id, width=msg.width, height=msg.height,
+            distortion_model=_FOXGLOVE_DISTORTION.get(msg.distortion_model, msg.distortion_model),
+            D=list(msg.d), K=list(msg.k), R=list(msg.r), P=list(msg.p)), log_time=now)
 
     def _log_observation(self, channel: foxglove.Channel, msg: DockObservation) -> None:
         channel.log({'visible': msg.visible, 'partial': msg.partial,
