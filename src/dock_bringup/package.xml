@@ -15,6 +15,7 @@
   <exec_depend>dock_perception</exec_depend>
   <exec_depend>dock_learning</exec_depend>
   <exec_depend>roomba_driver</exec_depend>
+  <exec_depend>dock_viz</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -11,6 +11,9 @@
   <arg name="seed" default="0" description="seed of the learner's exploration"/>
   <arg name="checkpoint_dir" default="" description="learner checkpoint folder; empty: none"/>
   <arg name="camera_forward_m" default="0.1" description="camera ahead of the robot's centre"/>
+  <arg name="foxglove" default="false"
+       description="also run foxglove_node, serving the graph to the Foxglove app"/>
+  <arg name="foxglove_port" default="8765" description="foxglove_node's WebSocket port"/>
   <arg name="fastdds_profile" default="$(find-pkg-share dock_bringup)/config/fastdds.xml"
        description="Fast DDS profile (a shared-memory segment large enough for images)"/>
   <set-env name="FASTRTPS_DEFAULT_PROFILES_FILE" value="$(var fastdds_profile)"/>
@@ -27,5 +30,10 @@
     <param name="seed" value="$(var seed)"/>
     <param name="checkpoint_dir" value="$(var checkpoint_dir)"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
+  </node>
+  <node pkg="dock_viz" exec="foxglove_node" name="foxglove" namespace="$(var namespace)"
+        if="$(var foxglove)">
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+    <param name="port" value="$(var foxglove_port)"/>
   </node>
 </launch>

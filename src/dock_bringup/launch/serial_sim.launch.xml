@@ -16,6 +16,9 @@
   <arg name="driver_port" default="$(var serial_link)"
        description="the port driver_node opens (the virtual Roomba's, or a relay in between)"/>
   <arg name="checkpoint_dir" default="" description="learner checkpoint folder; empty: none"/>
+  <arg name="foxglove" default="false"
+       description="also run foxglove_node, serving the graph to the Foxglove app"/>
+  <arg name="foxglove_port" default="8765" description="foxglove_node's WebSocket port"/>
   <arg name="fastdds_profile" default="$(find-pkg-share dock_bringup)/config/fastdds.xml"
        description="Fast DDS profile (a shared-memory segment large enough for images)"/>
   <set-env name="FASTRTPS_DEFAULT_PROFILES_FILE" value="$(var fastdds_profile)"/>
@@ -43,5 +46,10 @@
     <param name="algorithm" value="$(var algorithm)"/>
     <param name="seed" value="$(var seed)"/>
     <param name="checkpoint_dir" value="$(var checkpoint_dir)"/>
+  </node>
+  <node pkg="dock_viz" exec="foxglove_node" name="foxglove" namespace="$(var namespace)"
+        if="$(var foxglove)">
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+    <param name="port" value="$(var foxglove_port)"/>
   </node>
 </launch>
