@@ -4,11 +4,12 @@
 VENV := .venv
 VENV_STAMP := $(VENV)/.installed
 BUILD_STAMP := install/.built
+APP_STAMP := tests/foxglove_app/node_modules/.installed
 SOURCES := $(shell find src -type f -not -path '*/__pycache__/*' -not -path '*/.pytest_cache/*' -not -name '*.pyc')
 
 .PHONY: setup test demo bench soak lint clean
 
-setup: $(BUILD_STAMP)
+setup: $(BUILD_STAMP) $(APP_STAMP)
 
 $(VENV_STAMP): requirements.txt constraints.txt scripts/setup_venv.sh scripts/fix_cmake_paths.py
 	scripts/setup_venv.sh $(VENV)
@@ -17,6 +18,10 @@ $(VENV_STAMP): requirements.txt constraints.txt scripts/setup_venv.sh scripts/fi
 $(BUILD_STAMP): $(VENV_STAMP) $(SOURCES) colcon.meta scripts/build.sh
 	scripts/build.sh
 	touch $@
+
+# Foxglove Studio, for the test that opens dock_viz's layout in it.
+$(APP_STAMP): tests/foxglove_app/package.json tests/foxglove_app/package-lock.json scripts/setup_foxglove_app.sh
+	scripts/setup_foxglove_app.sh
 
 test: setup
 	scripts/run_tests.sh
