@@ -38,11 +38,26 @@ def table(title: str, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> s
     return '\n'.join(lines) + '\n'
 
 
+def cpu_model() -> str:
+    """The CPU's model name (Linux's /proc/cpuinfo), else what platform knows.
+
+    Kept with every result: numpy and OpenBLAS pick their kernels by CPU, so floating-point
+    sums, and with them a learner's ties, can differ from one CPU to another.
+    """
+    try:
+        for line in pathlib.Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                return line.split(':', 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def write(name: str, results: dict[str, Any]) -> pathlib.Path:
     """Write results/bench/<name>.json with the machine it was measured on."""
     OUT.mkdir(parents=True, exist_ok=True)
     path = OUT / f'{name}.json'
-    record = {'benchmark': name, 'machine': {'cpus': os.cpu_count(),
+    record = {'benchmark': name, 'machine': {'cpus': os.cpu_count(), 'cpu': cpu_model(),
                                              'python': platform.python_version(),
                                              'platform': platform.platform()},
               'results': results}
