@@ -7,9 +7,9 @@ debug image, alpha and distance over time (perceived and, in the simulator, true
 commanded turn rate, and the trial events.
 
 The format is the app's layout export: `configById` (each panel's settings, keyed by
-`<panel type>!<id>`) and `layout`, a tree of two-way splits (react-mosaic's). The Foxglove app,
-Foxglove Studio 1.x and Lichtblick all import it; tests/test_foxglove_app.py opens it in
-Foxglove Studio and checks every panel draws.
+`<panel type>!<id>`) and `layout`, a tree of two-way splits (react-mosaic's), which Foxglove
+Studio 1.x and its fork Lichtblick read too; tests/test_foxglove_app.py opens it in Foxglove
+Studio 1.48 and checks every panel draws.
 """
 
 from __future__ import annotations
