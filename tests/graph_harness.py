@@ -11,6 +11,7 @@ probe node in the test process that waits for topics, collects messages and publ
 from __future__ import annotations
 
 import pathlib
+import socket
 import sys
 from typing import Any, Callable, Collection, Iterable, Sequence
 
@@ -23,6 +24,13 @@ from dock_sim.launch_xml import find_package_share, LaunchNode
 from dock_sim.ros_probe import Probe
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that is free now, for a server a test starts."""
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
 
 
 class GraphError(RuntimeError):

@@ -34,7 +34,6 @@ import json
 import os
 import pathlib
 import shutil
-import socket
 import threading
 import time
 import urllib.parse
@@ -46,7 +45,7 @@ from websockets.asyncio.client import connect
 from websockets.asyncio.server import serve
 
 from dock_sim.launch_xml import find_package_share
-from graph_harness import Graph, ROOT
+from graph_harness import free_port, Graph, ROOT
 
 APP_DIR = ROOT / 'tests' / 'foxglove_app'
 CHROMIUM = shutil.which('chromium')
@@ -81,12 +80,6 @@ def _foxglove_app() -> None:
     pytest.skip(missing)
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
-
-
 class SubprotocolRelay:
     """A `foxglove.websocket.v1` server passing each frame unchanged to a `foxglove.sdk.v1` one.
 
@@ -95,7 +88,7 @@ class SubprotocolRelay:
 
     def __init__(self, upstream: str) -> None:
         self.upstream = upstream
-        self.port = _free_port()
+        self.port = free_port()
         self._loop = asyncio.new_event_loop()
         self._stop: asyncio.Future[None] | None = None
         self._ready = threading.Event()
@@ -190,17 +183,23 @@ def _panel_findings(page, config_by_id: dict[str, dict]) -> dict[str, str]:
         lacks = []
         if 'error' in panel['text'].lower() or 'unknown panel' in panel['text'].lower():
             lacks.append(f'reports {panel["text"]!r}')
-        if kind == '3D' and _colourful(body) < 300:
-            lacks.append(f'no scene ({_colourful(body)} coloured pixels)')
-        elif kind == 'Image' and _orange(body) < 10:
-            lacks.append(f'no image ({_orange(body)} orange pixels)')
+        if kind == '3D':
+            coloured = _colourful(body)
+            if coloured < 300:
+                lacks.append(f'no scene ({coloured} coloured pixels)')
+        elif kind == 'Image':
+            orange = _orange(body)
+            if orange < 10:
+                lacks.append(f'no image ({orange} orange pixels)')
         elif kind == 'Plot':
             for path, bgr in zip(config['paths'], SERIES_COLOURS):
-                if _near(body, bgr) < 400:
-                    lacks.append(f'no {path["value"]} ({_near(body, bgr)} pixels of its colour)')
-        elif kind == 'RawMessages' and 'outcome' not in panel['text']:
-            lacks.append('no trial event')
-        elif kind not in ('3D', 'Image', 'Plot', 'RawMessages'):
+                near = _near(body, bgr)
+                if near < 400:
+                    lacks.append(f'no {path["value"]} ({near} pixels of its colour)')
+        elif kind == 'RawMessages':
+            if 'outcome' not in panel['text']:
+                lacks.append('no trial event')
+        else:
             lacks.append(f'a panel type this test cannot check: {kind}')
         findings[panel['id']] = '; '.join(lacks)
     return findings
@@ -210,7 +209,7 @@ def test_the_layout_opens_in_foxglove_studio_and_every_panel_draws(
         graph: Graph, tmp_path: pathlib.Path) -> None:
     from playwright.sync_api import sync_playwright  # noqa: PLC0415 (checked by the fixture)
 
-    port = _free_port()
+    port = free_port()
     params = graph.params_file('sim.yaml', sim={'camera': 'webcam'})
     nodes = graph.launch('sim.launch.xml', real_time_factor=2.0, params_file=params,
                          foxglove=True, foxglove_port=port)

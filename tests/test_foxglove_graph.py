@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import socket
 import struct
 import time
 
@@ -22,18 +21,12 @@ from geometry_msgs.msg import Twist
 from websockets.sync.client import connect
 
 from dock_viz.foxglove_node import CHANNELS
-from graph_harness import Graph, GraphError
+from graph_harness import free_port, Graph, GraphError
 
 SCHEMAS = {'/camera/image': 'foxglove.CompressedImage',
            '/dock/debug_image': 'foxglove.CompressedImage',
            '/camera/calibration': 'foxglove.CameraCalibration',
            '/dock/scene': 'foxglove.SceneUpdate'}
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 def _connect(graph: Graph, port: int, timeout_s: float = 30.0):
@@ -50,7 +43,7 @@ def _connect(graph: Graph, port: int, timeout_s: float = 30.0):
 
 def test_foxglove_client_receives_every_channel(graph: Graph) -> None:
     """Every channel is advertised with its schema and delivers decodable messages."""
-    port = _free_port()
+    port = free_port()
     # Not sim.launch.xml: this test publishes the trial and the commands, so no learner runs.
     graph.start('dock_sim', 'sim_node', params={'real_time_factor': 2.0, 'seed': 3})
     graph.start('dock_perception', 'perception_node', params={'use_sim_time': True})

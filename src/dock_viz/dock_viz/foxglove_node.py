@@ -98,9 +98,10 @@ class FoxgloveNode(Node):
         self._images = {
             'camera/image_raw': CompressedImageChannel('/camera/image', context=ctx),
             'dock/debug_image': CompressedImageChannel('/dock/debug_image', context=ctx)}
-        self._last_image_ns = dict.fromkeys(self._images, -self._image_period_ns)
         self._calibration = CameraCalibrationChannel('/camera/calibration', context=ctx)
-        self._last_calibration_ns = -self._image_period_ns
+        # When each image_rate_hz-limited channel was last sent, by the topic it comes from.
+        self._last_sent_ns = dict.fromkeys([*self._images, 'camera/camera_info'],
+                                           -self._image_period_ns)
         self._observation = foxglove.Channel('/dock/observation', schema=_OBSERVATION_SCHEMA,
                                              context=ctx)
         self._truth = foxglove.Channel('/sim/ground_truth', schema=_OBSERVATION_SCHEMA,
@@ -133,10 +134,15 @@ class FoxgloveNode(Node):
     def _now_ns(self) -> int:
         return self.get_clock().now().nanoseconds
 
+    def _due(self, topic: str, channel: Any, now: int) -> bool:
+        """Whether a client watches the channel and image_rate_hz allows a message now."""
+        return (channel.has_sinks()
+                and now - self._last_sent_ns[topic] >= self._image_period_ns)
+
     def _on_image(self, topic: str, msg: Image) -> None:
         channel = self._images[topic]
         now = self._now_ns()
-        if not channel.has_sinks() or now - self._last_image_ns[topic] < self._image_period_ns:
+        if not self._due(topic, channel, now):
             return
         channels = {'bgr8': 3, 'rgb8': 3, 'mono8': 1}.get(msg.encoding)
         if channels is None:
@@ -148,7 +154,7 @@ class FoxgloveNode(Node):
         ok, jpeg = cv2.imencode('.jpg', pixels, [cv2.IMWRITE_JPEG_QUALITY, self._jpeg_quality])
         if not ok:
             return
-        self._last_image_ns[topic] = now
+        self._last_sent_ns[topic] = now
         stamp = msg.header.stamp
         channel.log(CompressedImage(timestamp=Timestamp(sec=stamp.sec, nsec=stamp.nanosec),
                                     frame_id=msg.header.frame_id, data=jpeg.tobytes(),
@@ -156,10 +162,9 @@ class FoxgloveNode(Node):
 
     def _on_camera_info(self, msg: CameraInfo) -> None:
         now = self._now_ns()
-        if (not self._calibration.has_sinks()
-                or now - self._last_calibration_ns < self._image_period_ns):
+        if not self._due('camera/camera_info', self._calibration, now):
             return
-        self._last_calibration_ns = now
+        self._last_sent_ns['camera/camera_info'] = now
         stamp = msg.header.stamp
         self._calibration.log(CameraCalibration(
             timestamp=Timestamp(sec=stamp.sec, nsec=stamp.nanosec),
