@@ -14,10 +14,10 @@ the way newer apps do, changing nothing in what the app receives:
   (lichtblick-suite/lichtblick#819 added the new name beside the old for that reason). A relay
   in this test accepts the old name and passes every frame unchanged to the server.
 - The lens: Studio 1.48's Image panel knows no fisheye calibration (`kannala_brandt`), so the
-  simulator runs its webcam (`plumb_bob`) here. That panel is also its first version (its own
-  settings mark most of it "not yet implemented"): it draws the image small in the middle of
-  the panel, where today's app fits it to the panel. The test checks that each Image panel
-  draws its image, not the size.
+  simulator runs its webcam (`plumb_bob`) here, from the Fig. 5 world's starts. That panel is
+  also its first version (its own settings mark most of it "not yet implemented"): it draws
+  the image small in the middle of the panel (later versions fit it to the panel; not checked
+  here). The test checks that each Image panel draws its image, not the size.
 
 What is checked, on a screenshot of the page and its text: the 3D panel draws the scene from
 above, each image panel the camera's picture (the orange square among grey), each plot its
@@ -210,7 +210,9 @@ def test_the_layout_opens_in_foxglove_studio_and_every_panel_draws(
     from playwright.sync_api import sync_playwright  # noqa: PLC0415 (checked by the fixture)
 
     port = free_port()
-    params = graph.params_file('sim.yaml', sim={'camera': 'webcam'})
+    # The Fig. 5 world's starts (0.6-1.5 m, bearing within 15 deg): every trial starts with the
+    # square in the webcam's view and near enough to show in Studio 1.48's small picture.
+    params = graph.params_file('sim.yaml', sim={'camera': 'webcam', 'start_preset': 'vicinity'})
     nodes = graph.launch('sim.launch.xml', real_time_factor=2.0, params_file=params,
                          foxglove=True, foxglove_port=port)
     assert 'foxglove' in nodes, sorted(nodes)
