@@ -17,7 +17,9 @@ the way newer apps do, changing nothing in what the app receives:
   simulator runs its webcam (`plumb_bob`) here, from the Fig. 5 world's starts. That panel is
   also its first version (its own settings mark most of it "not yet implemented"): it draws
   the image small in the middle of the panel (later versions fit it to the panel; not checked
-  here). The test checks that each Image panel draws its image, not the size.
+  here), and it keeps showing the first picture it decoded. The test checks that each Image
+  panel draws its image, not the size, and opens the page again when that first picture
+  lacks the square.
 
 What is checked, on a screenshot of the page and its text: the 3D panel draws the scene from
 above, each image panel the camera's picture (the orange square among grey), each plot its
@@ -56,6 +58,13 @@ SERIES_BLUE = (226, 152, 78)   # BGR of the plots' first series (#4e98e2)
 SERIES_ORANGE = (76, 117, 245)  # BGR of their second (#f5754c)
 TOOLBAR_PX = 30
 """Height of a panel's title bar, left out of what the panel draws."""
+RELOAD_AFTER_LOOKS = 8
+"""Looks after which an Image panel still lacking its square has the page opened again.
+
+Studio 1.48's Image panel keeps showing the first picture it decoded (seen here: 40 looks over
+120 s byte for byte the same while the robot turned), so a first picture taken as a trial
+ended, the square out of view, lacks the square for good; a new page decodes a new one.
+"""
 
 
 def _missing_app() -> str | None:
@@ -236,9 +245,15 @@ def test_the_layout_opens_in_foxglove_studio_and_every_panel_draws(
             # A panel has drawn once one look found all it should; the camera need not face
             # the square in the same look as the plots have both series.
             lacking = dict.fromkeys(config_by_id, 'never shown')
-            deadline = time.monotonic() + 120.0
+            looks_since_load = 0
+            deadline = time.monotonic() + 180.0
             while lacking and time.monotonic() < deadline:
+                if (looks_since_load >= RELOAD_AFTER_LOOKS
+                        and any(panel_id.startswith('Image') for panel_id in lacking)):
+                    page.reload()
+                    looks_since_load = 0
                 graph.spin_for(2.0)
+                looks_since_load += 1
                 for panel_id, lacks in _panel_findings(page, config_by_id).items():
                     if panel_id in lacking:
                         lacking[panel_id] = lacks
