@@ -40,10 +40,10 @@ from dock_learning.algorithms import ALGORITHMS, label, make_agent, make_config,
 from dock_learning.errors import ConfigError
 
 __all__ = [
-    'DEFAULT_ENV', 'FIG5_ENV_KWARGS', 'ExperimentConfig', 'RunResult', 'caption_of', 'evaluate',
-    'evaluate_agents', 'experiment_tasks', 'find_ceilings', 'learn_trial', 'load_factory',
-    'main', 'plot_curves', 'run_experiment', 'run_group', 'run_one', 'run_tasks',
-    'state_bounds', 'summarize', 'trials_sustained', 'trials_to', 'write_outputs',
+    'DEFAULT_ENV', 'FIG5_ENV_KWARGS', 'ExperimentConfig', 'RunResult', 'caption_of', 'env_seed',
+    'evaluate', 'evaluate_agents', 'experiment_tasks', 'find_ceilings', 'learn_trial',
+    'load_factory', 'main', 'make_run', 'plot_curves', 'run_experiment', 'run_group', 'run_one',
+    'run_tasks', 'state_bounds', 'summarize', 'trials_sustained', 'trials_to', 'write_outputs',
 ]
 
 DEFAULT_ENV = 'dock_sim:make_env'
@@ -208,6 +208,23 @@ def evaluate_agents(env: Any, agents: Sequence[Any], n: int, seeds: Sequence[int
     return out
 
 
+def env_seed(seed: int) -> int:
+    """The seed of a run's env at its first learning trial (its later trials go on from it)."""
+    return _seed_of('env', seed)
+
+
+def make_run(config: ExperimentConfig, algorithm: str, seed: int) -> tuple[Any, Any]:
+    """The env and the untrained agent of one (algorithm, seed) run, seeded by their names."""
+    env = load_factory(config.env)(**dict(config.env_kwargs))
+    low, high = state_bounds(env, config.state_low, config.state_high)
+    overrides = {f: v for a, f, v in config.params if a == algorithm}
+    rng = np.random.default_rng(_seed_of('agent', algorithm, seed))
+    # The task's reward function, when the env declares one (dock_sim: Table IV's).
+    agent = make_agent(algorithm, low, high, int(getattr(env, 'n_actions', 2)), rng,
+                       getattr(env, 'reward_model', None), **overrides)
+    return env, agent
+
+
 def run_one(config: ExperimentConfig, algorithm: str, seed: int) -> RunResult:
     """Learn with one algorithm on one seed, evaluating as the protocol says."""
     return run_group(config, algorithm, (seed,))[0]
@@ -223,20 +240,13 @@ def run_group(config: ExperimentConfig, algorithm: str, seeds: Sequence[int]
     only, so every algorithm meets the same starts (common random numbers).
     """
     factory = load_factory(config.env)
-    kwargs = dict(config.env_kwargs)
     envs, agents, results, elapsed = [], [], [], []
     eval_env = None
     for seed in seeds:
         start = time.perf_counter()
-        env = factory(**kwargs)
+        env, agent = make_run(config, algorithm, seed)
         if eval_env is None:
-            eval_env = env if hasattr(env, 'batch') else factory(**kwargs)
-        low, high = state_bounds(env, config.state_low, config.state_high)
-        overrides = {f: v for a, f, v in config.params if a == algorithm}
-        rng = np.random.default_rng(_seed_of('agent', algorithm, seed))
-        # The task's reward function, when the env declares one (dock_sim: Table IV's).
-        agent = make_agent(algorithm, low, high, int(getattr(env, 'n_actions', 2)), rng,
-                           getattr(env, 'reward_model', None), **overrides)
+            eval_env = env if hasattr(env, 'batch') else factory(**dict(config.env_kwargs))
         envs.append(env)
         agents.append(agent)
         results.append(RunResult(algorithm, seed, [], [], [], [], 0.0))
@@ -259,7 +269,7 @@ def run_group(config: ExperimentConfig, algorithm: str, seeds: Sequence[int]
             elapsed[i] += share
 
     record(0)
-    env_seeds = [_seed_of('env', seed) for seed in seeds]
+    env_seeds = [env_seed(seed) for seed in seeds]
     for first in range(1, config.trials + 1, config.eval_every):
         last = min(first + config.eval_every - 1, config.trials)
         for i, (env, agent) in enumerate(zip(envs, agents)):
@@ -274,18 +284,25 @@ def run_group(config: ExperimentConfig, algorithm: str, seeds: Sequence[int]
     return results
 
 
-def learn_trial(config: ExperimentConfig, env: Any, agent: Any, seed: int | None) -> None:
-    """One learning trial: act, observe every transition, end the trial."""
+def learn_trial(config: ExperimentConfig, env: Any, agent: Any, seed: int | None
+                ) -> tuple[int, dict[str, Any]]:
+    """One learning trial: act, observe every transition, end the trial.
+
+    Returns its number of decisions and the last step's info.
+    """
     obs, _ = env.reset(seed=seed)
+    info: dict[str, Any] = {}
+    step = -1
     for step in range(config.max_steps):
         action = agent.act(obs)
-        next_obs, reward, terminated, truncated, _ = env.step(action)
+        next_obs, reward, terminated, truncated, info = env.step(action)
         truncated = bool(truncated) or step == config.max_steps - 1
         agent.observe(obs, action, reward, next_obs, terminated, truncated)
         obs = next_obs
         if terminated or truncated:
             break
     agent.end_trial()
+    return step + 1, info
 
 
 def _run_task(indexed: tuple[int, tuple[ExperimentConfig, str, tuple[int, ...]]]

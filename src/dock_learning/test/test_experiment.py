@@ -24,12 +24,6 @@ HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
 
 
-@pytest.fixture
-def toy_on_path(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Make `toy_env` importable, as the workers (forked) will see it too."""
-    monkeypatch.syspath_prepend(str(HERE))
-
-
 def check_summary(path: pathlib.Path, algorithms: list[str], points: int) -> dict:
     """summary.json has the contract's shape; returns it."""
     summary = json.loads(path.read_text())
