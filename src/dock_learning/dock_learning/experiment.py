@@ -41,7 +41,7 @@ from dock_learning.errors import ConfigError
 
 __all__ = [
     'DEFAULT_ENV', 'FIG5_ENV_KWARGS', 'ExperimentConfig', 'RunResult', 'caption_of', 'env_seed',
-    'evaluate', 'evaluate_agents', 'experiment_tasks', 'find_ceilings', 'learn_trial',
+    'eval_seed', 'evaluate', 'evaluate_agents', 'experiment_tasks', 'find_ceilings', 'learn_trial',
     'load_factory', 'main', 'make_run', 'plot_curves', 'run_experiment', 'run_group', 'run_one',
     'run_tasks', 'state_bounds', 'summarize', 'trials_sustained', 'trials_to', 'write_outputs',
 ]
@@ -213,6 +213,11 @@ def env_seed(seed: int) -> int:
     return _seed_of('env', seed)
 
 
+def eval_seed(seed: int, trials: int) -> int:
+    """The seed of the evaluation after `trials` learning trials of a run evaluated alone."""
+    return _seed_of('eval', seed, trials)
+
+
 def make_run(config: ExperimentConfig, algorithm: str, seed: int) -> tuple[Any, Any]:
     """The env and the untrained agent of one (algorithm, seed) run, seeded by their names."""
     env = load_factory(config.env)(**dict(config.env_kwargs))
@@ -254,10 +259,10 @@ def run_group(config: ExperimentConfig, algorithm: str, seeds: Sequence[int]
 
     def record(trials: int) -> None:
         start = time.perf_counter()
-        eval_seeds = ([_seed_of('eval', seeds[0], trials)] if len(seeds) == 1 else
+        eval_seeds = ([eval_seed(seeds[0], trials)] if len(seeds) == 1 else
                       [_seed_of('eval', tuple(seeds), trials)])
         if not hasattr(eval_env, 'batch'):
-            eval_seeds = [_seed_of('eval', s, trials) for s in seeds]
+            eval_seeds = [eval_seed(s, trials) for s in seeds]
         metrics = evaluate_agents(eval_env, agents, config.eval_trials, eval_seeds,
                                   config.max_steps)
         share = (time.perf_counter() - start) / len(seeds)

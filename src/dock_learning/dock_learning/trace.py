@@ -15,7 +15,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from dock_learning.experiment import (_seed_of, env_seed, evaluate, ExperimentConfig,
+from dock_learning.experiment import (env_seed, eval_seed, evaluate, ExperimentConfig,
                                       learn_trial, load_factory, make_run)
 
 __all__ = ['TraceRow', 'learning_trace']
@@ -57,7 +57,7 @@ def learning_trace(config: ExperimentConfig, algorithm: str, seed: int, at: Sequ
         steps.append(decisions)
         if trial in at:
             success = evaluate(eval_env, agent, config.eval_trials,
-                               _seed_of('eval', seed, trial), config.max_steps)[0]
+                               eval_seed(seed, trial), config.max_steps)[0]
             rows.append(TraceRow(trial, float(np.mean(agent.greedy_batch(states) == wanted)),
                                  dict(sorted(outcomes.items())), float(np.mean(steps)),
                                  success))
