@@ -41,9 +41,10 @@ from dock_learning.errors import ConfigError
 
 __all__ = [
     'DEFAULT_ENV', 'FIG5_ENV_KWARGS', 'ExperimentConfig', 'RunResult', 'caption_of', 'env_seed',
-    'eval_seed', 'evaluate', 'evaluate_agents', 'experiment_tasks', 'find_ceilings', 'learn_trial',
-    'load_factory', 'main', 'make_run', 'plot_curves', 'run_experiment', 'run_group', 'run_one',
-    'run_tasks', 'state_bounds', 'summarize', 'trials_sustained', 'trials_to', 'write_outputs',
+    'eval_seed', 'evaluate', 'evaluate_agents', 'evaluation_env', 'experiment_tasks',
+    'find_ceilings', 'learn_trial', 'load_factory', 'main', 'make_run', 'plot_curves',
+    'run_experiment', 'run_group', 'run_one', 'run_tasks', 'state_bounds', 'summarize',
+    'trials_sustained', 'trials_to', 'write_outputs',
 ]
 
 DEFAULT_ENV = 'dock_sim:make_env'
@@ -230,6 +231,15 @@ def make_run(config: ExperimentConfig, algorithm: str, seed: int) -> tuple[Any, 
     return env, agent
 
 
+def evaluation_env(config: ExperimentConfig, env: Any) -> Any:
+    """The env a run's greedy evaluations use.
+
+    env itself when it has batch() (evaluations step a batch of their own), else a second
+    instance, so that evaluating does not reset the env the learning trials go on in.
+    """
+    return env if hasattr(env, 'batch') else load_factory(config.env)(**dict(config.env_kwargs))
+
+
 def run_one(config: ExperimentConfig, algorithm: str, seed: int) -> RunResult:
     """Learn with one algorithm on one seed, evaluating as the protocol says."""
     return run_group(config, algorithm, (seed,))[0]
@@ -244,14 +254,13 @@ def run_group(config: ExperimentConfig, algorithm: str, seeds: Sequence[int]
     (evaluate_agents). Evaluation starts come from the evaluation point and the group's seeds
     only, so every algorithm meets the same starts (common random numbers).
     """
-    factory = load_factory(config.env)
     envs, agents, results, elapsed = [], [], [], []
     eval_env = None
     for seed in seeds:
         start = time.perf_counter()
         env, agent = make_run(config, algorithm, seed)
         if eval_env is None:
-            eval_env = env if hasattr(env, 'batch') else factory(**dict(config.env_kwargs))
+            eval_env = evaluation_env(config, env)
         envs.append(env)
         agents.append(agent)
         results.append(RunResult(algorithm, seed, [], [], [], [], 0.0))

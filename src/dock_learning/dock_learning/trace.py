@@ -15,8 +15,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from dock_learning.experiment import (env_seed, eval_seed, evaluate, ExperimentConfig,
-                                      learn_trial, load_factory, make_run)
+from dock_learning.experiment import (env_seed, eval_seed, evaluate, evaluation_env,
+                                      ExperimentConfig, learn_trial, make_run)
 
 __all__ = ['TraceRow', 'learning_trace']
 
@@ -44,8 +44,7 @@ def learning_trace(config: ExperimentConfig, algorithm: str, seed: int, at: Sequ
     if not at or at[0] < 1:
         raise ValueError(f'the trials to trace must be 1 or more, got {at}')
     env, agent = make_run(config, algorithm, seed)
-    eval_env = env if hasattr(env, 'batch') else load_factory(config.env)(
-        **dict(config.env_kwargs))
+    eval_env = evaluation_env(config, env)
     wanted = np.asarray(reference(states))
     rows: list[TraceRow] = []
     outcomes: collections.Counter[str] = collections.Counter()
