@@ -44,7 +44,7 @@ ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
     # The learned local model learning the outcomes too (the previous lspi_plus).
     'lspi_plus_learned': (ModelLspiPlus, ModelLspiPlusConfig(
         neighbours=4, dynamics='mean', known_rewards=False, bootstrap=True, noise_samples=0,
-        dense_trials=20, late_trials=None)),
+        dense_trials=20, late_trials=None, blend_endings=False)),
 }
 """name -> (agent class, default configuration)."""
 

@@ -14,8 +14,10 @@ model built from all experience, but builds the model so that it generalises:
 - Outcomes: with the task's reward function (`reward_model`, next states -> reward and
   termination, which dock_sim declares from Table IV; only `lspi_plus_known_task` is given
   it), the predicted step is judged by it, where it first ends the trial. Without it (the
-  paper's information: `lspi_plus`), a predicted landing gets the reward and termination of
-  the real transition that landed closest, found on the way as a real trial would end.
+  paper's information: `lspi_plus`), a predicted landing gets the termination of the real
+  transition that landed closest, found on the way as a real trial would end, and, where that
+  ended a trial, a reward blended between the nearest real ending and the nearest ending of
+  another reward (LandingMap).
 - Solution: the model's Bellman equations on a fine grid with multilinear interpolation
   between grid points, an averager (Gordon 1995), so value iteration converges; warm-started
   from the previous solution, it needs few sweeps after each trial.
@@ -86,6 +88,10 @@ class ModelLspiPlusConfig:
     outcome_raster: tuple[int, ...] = (161, 151)
     """With learned outcomes: points per dimension of the raster on which the nearest real
     landing is looked up (1 deg x 0.02 m on the dock's box)."""
+    blend_endings: bool = True
+    """With learned outcomes: a terminal landing's reward blended between the nearest real
+    ending and the nearest ending of another reward, by distance (LandingMap); False: the
+    nearest real ending's reward alone."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.gamma < 1:
@@ -216,29 +222,66 @@ def solve_small(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 class LandingMap:
-    """The outcome (reward, termination) of the real landing nearest to any point.
+    """The outcome (reward, termination) of a point, learned from the real landings near it.
 
-    The nearest landing is found once for every point of a regular raster over the unit box
-    (a k-d tree query each); a point is then judged by its nearest raster point, an array
-    lookup, so the planner can judge hundreds of thousands of predicted landings cheaply.
+    A point ends the trial where the real landing nearest to it did. Its reward is that
+    landing's, except (blend) where two kinds of ending meet: a real ending tells where its
+    reward holds, and the border to an ending of another reward lies somewhere between the
+    two. Taken equally likely anywhere on the way from the nearest ending (reward r1, at
+    distance d1) to the nearest ending of another reward (r2, at d2), the point lies on r1's
+    side with probability d2 / (d1 + d2), so its expected reward is (d2 r1 + d1 r2) / (d1 +
+    d2). The nearest ending alone (blend False) draws the border half-way, and a plan that
+    cannot tell how near the border is aims anywhere inside it, at its edge as often as not;
+    blended, the reward falls toward the border, and the plan aims where the endings were
+    docked.
+
+    The outcome is found once for every point of a regular raster over the unit box (k-d tree
+    queries); a point is then judged by its nearest raster point, an array lookup, so the
+    planner can judge hundreds of thousands of predicted landings cheaply.
     """
 
     def __init__(self, landings: np.ndarray, rewards: np.ndarray, absorbing: np.ndarray,
-                 shape: tuple[int, ...]) -> None:
+                 shape: tuple[int, ...], blend: bool = False) -> None:
         axes = [np.linspace(0.0, 1.0, p) for p in shape]
         self.raster = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing='ij')], axis=1)
         # Real endings lie just outside the box when the robot left it: clip them onto it.
         self.landings = np.clip(landings, 0.0, 1.0)
         self.rewards, self.absorbing = rewards, absorbing
+        self.blend = blend
+        self.kept = np.ones(len(landings), dtype=bool)
+        """The landings the map is made of (a resample leaves some out)."""
         _, nearest = kd_tree(self.landings).query(self.raster)
         self.shape = np.array(shape)
         self.strides = [float(np.prod(shape[j + 1:])) for j in range(len(shape))]
         self.look_up(nearest)
 
     def look_up(self, nearest: np.ndarray) -> None:
-        """Judge each raster point by the landing nearest[point]."""
+        """Judge each raster point by the landing nearest[point] (blended: see the class)."""
         self.nearest = nearest
         self.reward, self.end = self.rewards[nearest], self.absorbing[nearest]
+        if self.blend:
+            self.reward = self.blended_rewards()
+
+    def blended_rewards(self) -> np.ndarray:
+        """The raster's rewards, each terminal point's blended with another reward's ending."""
+        reward = self.reward.copy()
+        points = np.flatnonzero(self.end)
+        endings = np.flatnonzero(self.kept & self.absorbing)
+        # A point judged terminal has a terminal nearest landing: the nearest ending.
+        own = self.nearest[points]
+        for value in np.unique(self.rewards[endings]):
+            others = endings[self.rewards[endings] != value]
+            group = np.flatnonzero(self.rewards[own] == value)
+            if not others.size or not group.size:
+                continue
+            at = self.raster[points[group]]
+            d2, j = kd_tree(self.landings[others]).query(at)
+            d1 = np.linalg.norm(at - self.landings[own[group]], axis=1)
+            total = d1 + d2
+            # Coincident endings of two rewards: half each.
+            share = np.where(total > 0, d2 / np.where(total > 0, total, 1.0), 0.5)
+            reward[points[group]] = share * value + (1.0 - share) * self.rewards[others][j]
+        return reward
 
     def resample(self, rows: np.ndarray) -> LandingMap:
         """The map of the landings rows selects (with repetition), from this one.
@@ -256,6 +299,7 @@ class LandingMap:
             _, j = kd_tree(self.landings[kept]).query(self.raster[lost])
             nearest[lost] = kept[j]
         out = copy.copy(self)
+        out.kept = chosen
         out.look_up(nearest)
         return out
 
@@ -461,7 +505,7 @@ class ModelLspiPlus(Agent):
         """The LandingMap of every transition's landing (scaled)."""
         s = self.samples
         return LandingMap(self.scale(s.view('s_next')), s.view('r'), s.view('absorbing'),
-                          self.config.outcome_raster)
+                          self.config.outcome_raster, self.config.blend_endings)
 
     def plan(self) -> None:
         """Solve the model of all transitions for greedy(); a resample's for act()."""

@@ -220,6 +220,30 @@ def test_the_landing_map_is_the_nearest_real_landing() -> None:
     np.testing.assert_array_equal(end, ends[nearest])
 
 
+def test_a_blended_map_falls_from_one_ending_to_the_other_by_distance() -> None:
+    """Blended, a terminal point's reward is (d2 r1 + d1 r2) / (d1 + d2).
+
+    r1 and d1 are its nearest ending's reward and distance, r2 and d2 the nearest ending's of
+    another reward; a point nearest a non-terminal landing keeps that landing's reward, and
+    with one kind of ending nothing is blended.
+    """
+    landings = np.array([[0.2, 0.5], [0.6, 0.5], [0.4, 0.9]])
+    rewards, ends = np.array([100.0, -50.0, -1.0]), np.array([True, True, False])
+    blended = LandingMap(landings, rewards, ends, (11, 11), blend=True)
+    plain = LandingMap(landings, rewards, ends, (11, 11))
+    points = np.array([[0.3, 0.5], [0.2, 0.5], [0.6, 0.4], [0.4, 1.0]])
+    reward, end = blended(points)
+    far = np.hypot(0.4, 0.1)  # (0.6, 0.4) to the +100 ending; 0.1 to its own, the -50
+    np.testing.assert_allclose(reward, [(0.3 * 100 + 0.1 * -50) / 0.4, 100.0,
+                                        (far * -50 + 0.1 * 100) / (far + 0.1), -1.0])
+    np.testing.assert_array_equal(end, [True, True, True, False])
+    np.testing.assert_array_equal(end, plain(points)[1])
+    np.testing.assert_array_equal(plain(points)[0], [100.0, 100.0, -50.0, -1.0])
+    one_kind = LandingMap(landings, np.array([-50.0, -50.0, -1.0]), ends, (11, 11),
+                          blend=True)
+    np.testing.assert_array_equal(one_kind(points)[0], [-50.0, -50.0, -50.0, -1.0])
+
+
 def test_learned_outcomes_judge_a_step_where_it_first_meets_a_real_ending() -> None:
     """Learned outcomes: a step is judged where it first meets a real ending, not at its end.
 
@@ -348,15 +372,17 @@ def test_the_walk_to_a_steps_first_ending_judges_every_sample_in_order() -> None
     np.testing.assert_array_equal(points.reshape(-1, 2), expected_points)
 
 
-def test_a_resampled_landing_map_is_the_map_of_the_resample() -> None:
+@pytest.mark.parametrize('blend', [False, True])
+def test_a_resampled_landing_map_is_the_map_of_the_resample(blend: bool) -> None:
     """LandingMap.resample(rows) equals the map made from the selected landings."""
     rng = np.random.default_rng(8)
     landings = rng.uniform(-0.1, 1.1, (60, 2))
-    rewards, ends = rng.normal(size=60), rng.random(60) < 0.5
-    full = LandingMap(landings, rewards, ends, (31, 21))
+    # Three kinds of ending, so that a blend depends on which endings the resample kept.
+    rewards, ends = rng.choice([100.0, -50.0, -20.0], 60), rng.random(60) < 0.5
+    full = LandingMap(landings, rewards, ends, (31, 21), blend)
     rows = rng.integers(0, 60, 60)
     resampled = full.resample(rows)
-    direct = LandingMap(landings[rows], rewards[rows], ends[rows], (31, 21))
+    direct = LandingMap(landings[rows], rewards[rows], ends[rows], (31, 21), blend)
     assert not np.array_equal(resampled.reward, full.reward)
     np.testing.assert_array_equal(resampled.reward, direct.reward)
     np.testing.assert_array_equal(resampled.end, direct.end)
