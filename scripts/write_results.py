@@ -6,6 +6,8 @@ markers `<!-- BEGIN name -->` and `<!-- END name -->` with tables made from
   the targets and the reproduction's time), or an `experiment` summary.json given with --fig5;
 - the fixed policies' success rates per world: results/bench/ceilings.json (`make bench`);
 - the harder world: an `experiment --env-arg preset=wide` summary.json (--wide);
+- the same Fig. 5 on other seeds: an `experiment --first-seed 20` summary.json (--heldout:
+  its learners' table and the targets checked on it);
 - the sensitivity study: results/fidelity/sweep.json (scripts/sweep_fidelity.py, --sweep);
 and redraws docs/fig5.png and docs/fig5_wide.png from the summaries.
 """
@@ -211,6 +213,8 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     p.add_argument('--fig5', default=str(ROOT / 'results' / 'bench' / 'learning.json'))
     p.add_argument('--wide', default=str(ROOT / 'results' / 'wide' / 'summary.json'))
+    p.add_argument('--heldout', default=str(ROOT / 'results' / 'fig5_heldout' / 'summary.json'),
+                   help='Fig. 5 on seeds other than the reported ones')
     p.add_argument('--sweep', default=str(ROOT / 'results' / 'fidelity' / 'sweep.json'))
     p.add_argument('--ceilings', default=str(ROOT / 'results' / 'bench' / 'ceilings.json'),
                    help="the bench's fixed-policy success rates per world")
@@ -220,6 +224,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     blocks, figures = {}, {}
     fig5_path, wide_path = pathlib.Path(args.fig5), pathlib.Path(args.wide)
+    heldout_path = pathlib.Path(args.heldout)
     if fig5_path.exists():
         summary, bench = load_summary(fig5_path)
         blocks.update(fig5=learner_table(summary), targets=targets_table(summary))
@@ -229,7 +234,10 @@ def main(argv: list[str] | None = None) -> int:
     if wide_path.exists():
         blocks['wide'] = learner_table(load_summary(wide_path)[0])
         figures['fig5_wide.png'] = load_summary(wide_path)[0]
-    for path in (fig5_path, wide_path):
+    if heldout_path.exists():
+        heldout = load_summary(heldout_path)[0]
+        blocks.update(heldout=learner_table(heldout), heldout_targets=targets_table(heldout))
+    for path in (fig5_path, wide_path, heldout_path):
         if not path.exists():
             print(f'{path} not found: its blocks and figure are left as they are')
     for item in args.extra:

@@ -67,7 +67,10 @@ class ExperimentConfig:
     algorithms: tuple[str, ...] = PAPER_ALGORITHMS
     """Registry names of the learners (algorithms.ALGORITHMS)."""
     seeds: int = 20
-    """Independent runs per learner, seeds 0 .. seeds - 1."""
+    """Independent runs per learner, seeds first_seed .. first_seed + seeds - 1."""
+    first_seed: int = 0
+    """The first seed: another set of seeds (say 20 for 20-39) repeats the experiment on
+    runs independent of the reported ones (0-19), the same for every learner."""
     trials: int = 300
     """Learning trials per run."""
     eval_every: int = 5
@@ -93,9 +96,9 @@ class ExperimentConfig:
         if unknown:
             raise ConfigError(f'unknown algorithm(s) {unknown}; known: {", ".join(ALGORITHMS)}')
         if (self.seeds < 1 or self.trials < 0 or self.eval_every < 1 or self.eval_trials < 1
-                or self.eval_group < 1):
+                or self.eval_group < 1 or self.first_seed < 0):
             raise ConfigError('seeds, eval_every, eval_trials and eval_group must be >= 1, '
-                              'trials >= 0')
+                              'trials and first_seed >= 0')
 
 
 @dataclasses.dataclass
@@ -423,7 +426,9 @@ def write_outputs(out_dir: pathlib.Path, summary: dict[str, Any],
 def caption_of(config: ExperimentConfig) -> str:
     """The world, seeds, trials and protocol of a run, for a figure's caption."""
     kwargs = ', '.join(f'{k}={v!r}' for k, v in config.env_kwargs)
-    return (f'{config.env}({kwargs}); mean of {config.seeds} seeds, shaded: 95% interval of '
+    seeds = (f'{config.seeds} seeds' if not config.first_seed else
+             f'{config.seeds} seeds ({config.first_seed}-{config.first_seed + config.seeds - 1})')
+    return (f'{config.env}({kwargs}); mean of {seeds}, shaded: 95% interval of '
             f'the mean; {config.trials} learning trials, after every {config.eval_every} a '
             f'greedy evaluation of {config.eval_trials} trials (same starts for every learner)')
 
@@ -512,8 +517,8 @@ def run_tasks(tasks: Sequence[tuple[ExperimentConfig, str, tuple[int, ...]]],
 def experiment_tasks(config: ExperimentConfig
                      ) -> list[tuple[ExperimentConfig, str, tuple[int, ...]]]:
     """The (config, algorithm, seed group) tasks of one experiment."""
-    size = config.eval_group
-    groups = [tuple(range(i, min(i + size, config.seeds))) for i in range(0, config.seeds, size)]
+    size, first, end = config.eval_group, config.first_seed, config.first_seed + config.seeds
+    groups = [tuple(range(i, min(i + size, end))) for i in range(first, end, size)]
     return [(config, a, g) for a in config.algorithms for g in groups]
 
 
@@ -560,6 +565,8 @@ def parse_args(argv: Sequence[str] | None) -> tuple[ExperimentConfig, argparse.N
                    help=f'comma-separated names or all ({",".join(PAPER_ALGORITHMS)}); also '
                         f'known: {",".join(a for a in ALGORITHMS if a not in PAPER_ALGORITHMS)}')
     p.add_argument('--seeds', type=int, default=20, help='runs per algorithm')
+    p.add_argument('--first-seed', type=int, default=0,
+                   help='seed of the first run (20 with --seeds 20: seeds 20-39)')
     p.add_argument('--trials', type=int, default=300, help='learning trials per run')
     p.add_argument('--eval-every', type=int, default=5, help='learning trials between evaluations')
     p.add_argument('--eval-trials', type=int, default=100, help='greedy trials per evaluation')
@@ -598,7 +605,7 @@ def parse_args(argv: Sequence[str] | None) -> tuple[ExperimentConfig, argparse.N
         env_kwargs[key] = _literal(value)
     config = ExperimentConfig(
         env=args.env or DEFAULT_ENV, env_kwargs=tuple(env_kwargs.items()),
-        algorithms=tuple(names), seeds=args.seeds,
+        algorithms=tuple(names), seeds=args.seeds, first_seed=args.first_seed,
         trials=args.trials, eval_every=args.eval_every, eval_trials=args.eval_trials,
         eval_group=args.eval_group,
         params=tuple(params), state_low=_floats(args.state_low),

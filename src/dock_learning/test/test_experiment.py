@@ -224,6 +224,24 @@ def test_the_runner_gives_the_envs_reward_model_to_the_learners_that_take_it(
     assert result.trials == [0]
 
 
+def test_first_seed_runs_the_later_seeds_of_a_longer_experiment(tmp_path) -> None:
+    """--first-seed 2 --seeds 2 gives seeds 2-3 exactly as --seeds 4 does (groups of 2)."""
+    base = ['--algorithms', 'q_learning', '--trials', '5', '--eval-trials', '20',
+            '--eval-group', '2', '--jobs', '1', '--no-plot']
+    assert main(base + ['--seeds', '4', '--out', str(tmp_path / 'all')]) == 0
+    assert main(base + ['--seeds', '2', '--first-seed', '2', '--out',
+                        str(tmp_path / 'later')]) == 0
+    later = (tmp_path / 'later' / 'runs.csv').read_text().splitlines()
+    rows = (tmp_path / 'all' / 'runs.csv').read_text().splitlines()
+    assert {r.split(',')[1] for r in later[1:]} == {'2', '3'}
+    assert sorted(later[1:]) == sorted(r for r in rows[1:] if r.split(',')[1] in ('2', '3'))
+    summary = json.loads((tmp_path / 'later' / 'summary.json').read_text())
+    assert summary['config']['first_seed'] == 2 and summary['algorithms']['q_learning'][
+        'seeds'] == 2
+    with pytest.raises(ConfigError, match='first_seed >= 0'):
+        ExperimentConfig(first_seed=-1)
+
+
 def test_a_group_of_seeds_learns_as_each_seed_alone(toy_on_path) -> None:
     """Seeds in a group keep their own env, agent and generators.
 
