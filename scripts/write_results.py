@@ -8,6 +8,7 @@ markers `<!-- BEGIN name -->` and `<!-- END name -->` with tables made from
 - the harder world: an `experiment --env-arg preset=wide` summary.json (--wide);
 - the same Fig. 5 on other seeds: an `experiment --first-seed 20` summary.json (--heldout:
   its learners' table and the targets checked on it);
+- how far trials to 80% move with the seeds: scripts/seed_spread.py's JSON (--spread);
 - the sensitivity study: results/fidelity/sweep.json (scripts/sweep_fidelity.py, --sweep);
 and redraws docs/fig5.png and docs/fig5_wide.png from the summaries.
 """
@@ -139,6 +140,27 @@ def targets_table(summary: dict[str, Any]) -> str:
     return '\n'.join(lines)
 
 
+def spread_table(spread: dict[str, Any]) -> str:
+    """Trials to a sustained 80% per set of seeds and over draws of runs (seed_spread.py)."""
+    learners = spread['learners']
+    names = list(learners)
+    sets = [f'seeds {a}-{b}' for a, b in (s['seeds'] for s in learners[names[0]]['sets'])]
+    lines = ['| learner | ' + ' | '.join(f'80% sustained, {s}' for s in sets)
+             + f' | middle 95% of {spread["sample"]}-run draws (median) | draws never at 80% |',
+             '|---|' + '---|' * (len(sets) + 2)]
+
+    def count(v: float | None) -> str:
+        return 'never' if v is None else f'{v:.0f}'
+
+    for e in learners.values():
+        d = e['draws']
+        lines.append(f'| {e["label"]} | '
+                     + ' | '.join(never(s['sustained_80']) for s in e['sets'])
+                     + f' | {count(d["low"])}-{count(d["high"])} ({count(d["median"])}) | '
+                       f'{d["never"]:.1%} |')
+    return '\n'.join(lines)
+
+
 def runtime_table(record: dict[str, Any], cores: int) -> str:
     """The bench's reproduction times (results/bench/learning.json's results) as a table.
 
@@ -215,6 +237,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--wide', default=str(ROOT / 'results' / 'wide' / 'summary.json'))
     p.add_argument('--heldout', default=str(ROOT / 'results' / 'fig5_heldout' / 'summary.json'),
                    help='Fig. 5 on seeds other than the reported ones')
+    p.add_argument('--spread', default=str(ROOT / 'results' / 'fig5_spread.json'),
+                   help="scripts/seed_spread.py's JSON")
     p.add_argument('--sweep', default=str(ROOT / 'results' / 'fidelity' / 'sweep.json'))
     p.add_argument('--ceilings', default=str(ROOT / 'results' / 'bench' / 'ceilings.json'),
                    help="the bench's fixed-policy success rates per world")
@@ -237,7 +261,10 @@ def main(argv: list[str] | None = None) -> int:
     if heldout_path.exists():
         heldout = load_summary(heldout_path)[0]
         blocks.update(heldout=learner_table(heldout), heldout_targets=targets_table(heldout))
-    for path in (fig5_path, wide_path, heldout_path):
+    spread_path = pathlib.Path(args.spread)
+    if spread_path.exists():
+        blocks['spread'] = spread_table(json.loads(spread_path.read_text()))
+    for path in (fig5_path, wide_path, heldout_path, spread_path):
         if not path.exists():
             print(f'{path} not found: its blocks and figure are left as they are')
     for item in args.extra:

@@ -1,6 +1,7 @@
 """scripts/write_results.py: the tables of docs/results.md, checked on made-up curves."""
 
 import importlib.util
+import json
 import pathlib
 
 from dock_learning.algorithms import label
@@ -77,3 +78,29 @@ def test_runtime_table_divides_cpu_time_by_the_cores() -> None:
     assert cells[:5] == ['the 6 learners of Fig. 5 x 20 seeds x 300 trials', '300', '180',
                          '90', '3.0 / 4.5']
     assert rows[1].startswith('| LSPI+ (knows the task), after it')
+
+
+def test_seed_spread_tables_each_set_of_seeds_and_the_draws(tmp_path) -> None:
+    """scripts/seed_spread.py on two runs.csv files, then write_results' table of its JSON.
+
+    Q-learning's runs cross 80% at trial 10 on seeds 0-1 and never on seeds 20-21 (0.5): a
+    draw of 2 runs holds 80% only if both come from the first set, a quarter of the draws.
+    """
+    spec = importlib.util.spec_from_file_location('seed_spread',
+                                                  ROOT / 'scripts' / 'seed_spread.py')
+    seed_spread = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(seed_spread)
+    header = 'algorithm,seed,trials,success,reward_per_step,actions_to_goal\n'
+    for name, seeds, late in (('a', (0, 1), 0.9), ('b', (20, 21), 0.5)):
+        (tmp_path / f'{name}.csv').write_text(header + ''.join(
+            f'q_learning,{s},{t},{0.0 if t < 10 else late},-1.0,5.0\n'
+            for s in seeds for t in range(0, 30, 5)))
+    out = tmp_path / 'spread.json'
+    assert seed_spread.main(['--runs', str(tmp_path / 'a.csv'), '--runs', str(tmp_path / 'b.csv'),
+                             '--sample', '2', '--draws', '2000', '--out', str(out)]) == 0
+    table = write_results.spread_table(json.loads(out.read_text()))
+    head, _, row = table.splitlines()
+    assert 'seeds 0-1' in head and 'seeds 20-21' in head and '2-run draws' in head
+    cells = [c.strip() for c in row.split('|')[1:-1]]
+    assert cells[:4] == ['Q-learning', '10', 'never', '10-never (never)']
+    assert 70.0 <= float(cells[4].rstrip('%')) <= 80.0

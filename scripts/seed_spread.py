@@ -1,0 +1,69 @@
+"""How far each learner's trials to 80% move with the seeds, from experiment's runs.csv files.
+
+For each learner in the files: where its mean holds 80% (three evaluations in a row) on each
+file's seeds, and the middle 95% of the same figure over 20-run draws with replacement from
+all its runs (dock_learning.spread). docs/results.md runs it on the Fig. 5 runs of seeds 0-19
+and 20-39; `write_results.py` makes its table from the JSON this writes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+
+import dock_learning  # noqa: F401  (first: it keeps BLAS single-threaded, before numpy loads)
+
+from dock_learning.algorithms import ALGORITHMS, label, PAPER_ALGORITHMS
+from dock_learning.experiment import trials_sustained
+from dock_learning.spread import crossing_spread, read_runs
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--runs', action='append', required=True, type=pathlib.Path,
+                        metavar='RUNS_CSV', help="an experiment's runs.csv (repeatable; each "
+                                                 'its own seeds)')
+    parser.add_argument('--sample', type=int, default=20, help='runs per draw (default: 20)')
+    parser.add_argument('--draws', type=int, default=2000, help='draws (default: 2000)')
+    parser.add_argument('--out', type=pathlib.Path,
+                        default=ROOT / 'results' / 'fig5_spread.json')
+    args = parser.parse_args(argv)
+    try:
+        everything = read_runs(args.runs)
+        per_file = [read_runs([path]) for path in args.runs]
+    except (OSError, ValueError, KeyError) as e:
+        print(f'seed_spread: error: {e}', file=sys.stderr)
+        return 2
+    learners = {}
+    # The paper's learners in the Fig. 5 table's order, then any other.
+    for name in sorted(everything, key=lambda n: (n not in PAPER_ALGORITHMS,
+                                                  list(ALGORITHMS).index(n))):
+        trials, success, seeds = everything[name]
+        sets = []
+        for runs in per_file:
+            if name in runs:
+                t, s, set_seeds = runs[name]
+                sets.append({'seeds': [min(set_seeds), max(set_seeds)],
+                             'sustained_80': trials_sustained(t, s.mean(axis=0), 0.8)})
+        spread = crossing_spread(success, trials, 0.8, args.sample, args.draws)
+        learners[name] = {'label': label(name), 'runs': len(seeds), 'sets': sets,
+                          'draws': {'low': spread.low, 'median': spread.median,
+                                    'high': spread.high, 'never': spread.never}}
+        print(f'{label(name):<24} ' + ' '.join(
+            f'seeds {s["seeds"][0]}-{s["seeds"][1]}: {s["sustained_80"]}' for s in sets)
+            + f'; {args.sample} of {len(seeds)} drawn: {spread.low}-{spread.high} '
+              f'(median {spread.median}, never {spread.never:.3f})')
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps({'sample': args.sample, 'draws': args.draws,
+                                    'files': [str(p) for p in args.runs],
+                                    'learners': learners}, indent=1))
+    print(f'wrote {args.out}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

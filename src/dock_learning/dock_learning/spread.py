@@ -1,0 +1,83 @@
+"""How far a figure of the Fig. 5 table moves with the seeds: a bootstrap over the runs.
+
+A learner's "trials to 80%" is where the mean over its 20 seeds first reaches 80% (held for
+three evaluations in a row), one number from one set of seeds; the paper's are one run each.
+Drawing 20 runs with replacement from all the runs there are (say seeds 0-39) and taking the
+same figure of each draw's mean shows how far it moves from one set of 20 seeds to another:
+the range in which the middle 95% of the draws fall.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import pathlib
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from dock_learning.experiment import trials_sustained
+
+__all__ = ['CrossingSpread', 'crossing_spread', 'read_runs']
+
+
+@dataclasses.dataclass(frozen=True)
+class CrossingSpread:
+    """The first evaluation from which a draw's mean holds a level, over many draws."""
+
+    low: float | None
+    """2.5th percentile of the draws' crossing trials (None: more than 2.5% never cross)."""
+    median: float | None
+    high: float | None
+    """97.5th percentile (None: more than 2.5% of the draws never cross)."""
+    never: float
+    """Fraction of the draws whose mean never holds the level."""
+
+
+def crossing_spread(success: np.ndarray, trials: Sequence[int], level: float = 0.8,
+                    sample: int = 20, draws: int = 2000, seed: int = 0) -> CrossingSpread:
+    """Bootstrap of experiment.trials_sustained over runs.
+
+    success is (runs, evaluation points), trials the points' learning trials. Each draw takes
+    `sample` runs with replacement, averages them and finds where that mean first holds
+    `level` for experiment.SUSTAIN evaluations in a row.
+    """
+    success = np.asarray(success, dtype=float)
+    if success.ndim != 2 or success.shape[1] != len(trials) or not len(success):
+        raise ValueError(f'success must be (runs, {len(trials)} points), got {success.shape}')
+    rng = np.random.default_rng(seed)
+    means = success[rng.integers(0, len(success), (draws, sample))].mean(axis=1)
+    crossed = [trials_sustained(trials, m, level) for m in means]
+    # A draw that never crosses sorts after every trial count.
+    values = np.array([np.inf if c is None else c for c in crossed], dtype=float)
+    low, median, high = (float(v) for v in np.percentile(values, [2.5, 50, 97.5],
+                                                          method='inverted_cdf'))
+    return CrossingSpread(*(None if np.isinf(v) else v for v in (low, median, high)),
+                          never=float(np.mean(np.isinf(values))))
+
+
+def read_runs(paths: Iterable[pathlib.Path]) -> dict[str, tuple[list[int], np.ndarray,
+                                                                 list[int]]]:
+    """The runs.csv files of experiment -> {algorithm: (trials, success (runs, points), seeds)}.
+
+    A seed found in two files is refused: the runs of a bootstrap must be independent.
+    """
+    rows: dict[str, dict[int, dict[int, float]]] = {}
+    for path in paths:
+        seen: set[tuple[str, int]] = set()
+        with open(path, newline='') as f:
+            for row in csv.DictReader(f):
+                name, run = row['algorithm'], int(row['seed'])
+                curve = rows.setdefault(name, {}).setdefault(run, {})
+                if (name, run) not in seen and curve:
+                    raise ValueError(f'{path}: seed {run} of {name} is in another file too')
+                seen.add((name, run))
+                curve[int(row['trials'])] = float(row['success'])
+    out = {}
+    for name, runs in rows.items():
+        trials = sorted(next(iter(runs.values())))
+        if any(sorted(c) != trials for c in runs.values()):
+            raise ValueError(f'the runs of {name} are not evaluated at the same trials')
+        seeds = sorted(runs)
+        out[name] = (trials, np.array([[runs[s][t] for t in trials] for s in seeds]), seeds)
+    return out

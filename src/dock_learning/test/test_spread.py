@@ -1,0 +1,67 @@
+"""dock_learning.spread: the bootstrap of trials to 80% over runs, and reading runs.csv."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dock_learning.spread import crossing_spread, read_runs
+
+TRIALS = [0, 5, 10, 15, 20, 25]
+
+
+def test_identical_runs_cross_where_each_does() -> None:
+    """Every draw of identical runs has their mean: the spread is one trial count."""
+    run = [0.0, 0.5, 0.85, 0.9, 0.95, 0.9]
+    spread = crossing_spread(np.array([run] * 7), TRIALS, sample=5, draws=200)
+    assert (spread.low, spread.median, spread.high, spread.never) == (10, 10, 10, 0.0)
+
+
+def test_a_draw_crosses_only_when_its_mean_does() -> None:
+    """Fast runs (1.0 from trial 5) and runs that never learn (0.0), drawn two at a time.
+
+    A draw's mean holds 0.8 only if both runs are fast (a mean of 0.5 otherwise), which a
+    quarter of the draws are: so a quarter cross at trial 5 and the rest never do.
+    """
+    fast, stuck = [0.0] + [1.0] * 5, [0.0] * 6
+    spread = crossing_spread(np.array([fast, stuck] * 10), TRIALS, sample=2, draws=4000,
+                             seed=3)
+    assert spread.low == 5 and spread.median is None and spread.high is None
+    assert spread.never == pytest.approx(0.75, abs=0.03)
+    again = crossing_spread(np.array([fast, stuck] * 10), TRIALS, sample=2, draws=4000,
+                            seed=3)
+    assert again == spread
+
+
+def test_the_spread_widens_with_fewer_runs_per_draw() -> None:
+    """Runs that cross at different trials: draws of 2 spread wider than draws of 20."""
+    trials = list(range(0, 50, 5))
+    cross = np.random.default_rng(0).integers(1, 6, 40)
+    success = np.array([[1.0 if i >= c else 0.0 for i in range(len(trials))] for c in cross])
+    few = crossing_spread(success, trials, level=0.5, sample=2, draws=2000)
+    many = crossing_spread(success, trials, level=0.5, sample=20, draws=2000)
+    assert few.never == many.never == 0.0
+    assert few.high - few.low > many.high - many.low >= 0
+
+
+def test_a_bad_shape_is_refused() -> None:
+    with pytest.raises(ValueError, match='points'):
+        crossing_spread(np.zeros((3, 4)), TRIALS)
+
+
+def write_runs(path, rows) -> None:
+    path.write_text('algorithm,seed,trials,success,reward_per_step,actions_to_goal\n'
+                    + ''.join(f'{a},{s},{t},{v},-1.0,5.0\n' for a, s, t, v in rows))
+
+
+def test_runs_of_two_files_are_read_as_one_set_and_a_seed_twice_is_refused(tmp_path) -> None:
+    """read_runs: (trials, success by seed and trial, seeds) per learner."""
+    write_runs(tmp_path / 'a.csv', [('lspi', 0, 0, 0.1), ('lspi', 0, 5, 0.6),
+                                    ('lspi', 1, 0, 0.0), ('lspi', 1, 5, 0.9)])
+    write_runs(tmp_path / 'b.csv', [('lspi', 20, 5, 1.0), ('lspi', 20, 0, 0.2)])
+    trials, success, seeds = read_runs([tmp_path / 'a.csv', tmp_path / 'b.csv'])['lspi']
+    assert trials == [0, 5] and seeds == [0, 1, 20]
+    np.testing.assert_array_equal(success, [[0.1, 0.6], [0.0, 0.9], [0.2, 1.0]])
+    write_runs(tmp_path / 'c.csv', [('lspi', 1, 0, 0.0), ('lspi', 1, 5, 0.9)])
+    with pytest.raises(ValueError, match='seed 1 of lspi is in another file'):
+        read_runs([tmp_path / 'a.csv', tmp_path / 'c.csv'])
