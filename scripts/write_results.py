@@ -10,7 +10,7 @@ markers `<!-- BEGIN name -->` and `<!-- END name -->` with tables made from
   its learners' table and the targets checked on it);
 - how far trials to 80% move with the seeds: scripts/seed_spread.py's JSON (--spread);
 - the sensitivity study: results/fidelity/sweep.json (scripts/sweep_fidelity.py, --sweep);
-and redraws docs/fig5.png and docs/fig5_wide.png from the summaries.
+and redraws docs/fig5.png, docs/fig5_wide.png and docs/fig5_heldout.png from the summaries.
 """
 
 from __future__ import annotations
@@ -261,6 +261,7 @@ def main(argv: list[str] | None = None) -> int:
     if heldout_path.exists():
         heldout = load_summary(heldout_path)[0]
         blocks.update(heldout=learner_table(heldout), heldout_targets=targets_table(heldout))
+        figures['fig5_heldout.png'] = heldout
     spread_path = pathlib.Path(args.spread)
     if spread_path.exists():
         blocks['spread'] = spread_table(json.loads(spread_path.read_text()))
