@@ -428,12 +428,10 @@ def test_pause_during_a_reset_stops_the_wheels_and_resume_goes_on(session: Recor
     assert reply.success and 'robot stopped' in reply.message, reply.message
     events = len(session.trials)
     # Under load the probe works through a backlog of every topic it hears: the stop comes
-    # after the moving commands queued before it, seconds of wall time later (a run waited
-    # more than 5 s); its sim time is what is judged.
+    # after the commands queued before it, seconds of wall time later (a run waited more than
+    # 5 s); its sim time is what is judged.
     graph.spin_until(lambda: any(at > asked and not (m.linear.x or m.angular.z)
                                  for at, m in session.commands), 30.0, 'a stop')
-    stop = next(at for at, m in session.commands if at > asked
-                and not (m.linear.x or m.angular.z))
     # The wheels are judged on the simulator's truth, in sim time. The reply comes once the
     # simulator has the stop (the learner waits for its acknowledgement); the probe's own view
     # of sim time lags under load, so the reference is its view after the reply and the stop
@@ -442,9 +440,19 @@ def test_pause_during_a_reset_stops_the_wheels_and_resume_goes_on(session: Recor
     stopped_sim = session.sim_now()
     graph.spin_until(lambda: len(session.truth_after(stopped_sim + CONTROL_PERIOD_S)) > 30,
                      60.0, '3 simulated seconds')
-    assert all(not (m.linear.x or m.angular.z) for at, m in session.commands if at > stop)
     assert len(set(session.truth_after(stopped_sim + CONTROL_PERIOD_S))) == 1, \
         'the robot stood still while paused'
+    # The commands are judged on what the learner sends once the backlog is heard. A stop
+    # that arrives after asking is not always the pause's: a reset stops by itself too (a
+    # search holds still to look, a target settles), and its stops and moves queued before
+    # the pause arrive after it (a CI run took such a stop for the pause's and failed on the
+    # move behind it). The probe takes the topics in turn and the truth comes as often as
+    # the commands, so once it has heard 4 simulated seconds past the reply, the commands it
+    # hears next were sent while paused: every one a stop.
+    heard = len(session.commands)
+    graph.spin_until(lambda: len(session.commands) >= heard + 20, 30.0, '20 more commands')
+    assert all(not (m.linear.x or m.angular.z) for _, m in session.commands[heard:]), \
+        'a moving command while paused'
     assert len(session.trials) == events, 'no trial while paused'
     assert resume().success
     resumed = time.monotonic()
