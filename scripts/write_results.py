@@ -148,15 +148,11 @@ def spread_table(spread: dict[str, Any]) -> str:
     lines = ['| learner | ' + ' | '.join(f'80% sustained, {s}' for s in sets)
              + f' | middle 95% of {spread["sample"]}-run draws (median) | draws never at 80% |',
              '|---|' + '---|' * (len(sets) + 2)]
-
-    def count(v: float | None) -> str:
-        return 'never' if v is None else f'{v:.0f}'
-
     for e in learners.values():
         d = e['draws']
         lines.append(f'| {e["label"]} | '
                      + ' | '.join(never(s['sustained_80']) for s in e['sets'])
-                     + f' | {count(d["low"])}-{count(d["high"])} ({count(d["median"])}) | '
+                     + f' | {never(d["low"])}-{never(d["high"])} ({never(d["median"])}) | '
                        f'{d["never"]:.1%} |')
     return '\n'.join(lines)
 
@@ -256,8 +252,9 @@ def main(argv: list[str] | None = None) -> int:
             blocks['runtime'] = runtime_table(bench, bench['cpus'])
         figures['fig5.png'] = summary
     if wide_path.exists():
-        blocks['wide'] = learner_table(load_summary(wide_path)[0])
-        figures['fig5_wide.png'] = load_summary(wide_path)[0]
+        wide = load_summary(wide_path)[0]
+        blocks['wide'] = learner_table(wide)
+        figures['fig5_wide.png'] = wide
     if heldout_path.exists():
         heldout = load_summary(heldout_path)[0]
         blocks.update(heldout=learner_table(heldout), heldout_targets=targets_table(heldout))

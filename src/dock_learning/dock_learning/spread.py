@@ -25,10 +25,10 @@ __all__ = ['CrossingSpread', 'crossing_spread', 'read_runs']
 class CrossingSpread:
     """The first evaluation from which a draw's mean holds a level, over many draws."""
 
-    low: float | None
+    low: int | None
     """2.5th percentile of the draws' crossing trials (None: more than 2.5% never cross)."""
-    median: float | None
-    high: float | None
+    median: int | None
+    high: int | None
     """97.5th percentile (None: more than 2.5% of the draws never cross)."""
     never: float
     """Fraction of the draws whose mean never holds the level."""
@@ -48,11 +48,11 @@ def crossing_spread(success: np.ndarray, trials: Sequence[int], level: float = 0
     rng = np.random.default_rng(seed)
     means = success[rng.integers(0, len(success), (draws, sample))].mean(axis=1)
     crossed = [trials_sustained(trials, m, level) for m in means]
-    # A draw that never crosses sorts after every trial count.
+    # A draw that never crosses sorts after every trial count. The inverted CDF picks a
+    # draw's own value, so each percentile is a trial count.
     values = np.array([np.inf if c is None else c for c in crossed], dtype=float)
-    low, median, high = (float(v) for v in np.percentile(values, [2.5, 50, 97.5],
-                                                          method='inverted_cdf'))
-    return CrossingSpread(*(None if np.isinf(v) else v for v in (low, median, high)),
+    percentiles = np.percentile(values, [2.5, 50, 97.5], method='inverted_cdf')
+    return CrossingSpread(*(None if np.isinf(v) else int(v) for v in percentiles),
                           never=float(np.mean(np.isinf(values))))
 
 
