@@ -35,6 +35,8 @@ POINTS = (15, 35, 100)
 """Evaluation points of the tables: LSPI+'s and LSPI's targets (15, 35), the ordering's (100)."""
 MEDIAN_AT = 35
 """The median's column: LSPI's target is a median at 35 trials."""
+BELOW_HALF_AT = 100
+"""The column of seeds below 0.5: at the ordering's point, where one such seed moves a mean."""
 
 
 def never(value: int | None) -> str:
@@ -61,6 +63,14 @@ def median(entry: dict[str, Any], trials: int) -> str:
     return '' if value is None else f'{value:.2f}'
 
 
+def below_half(entry: dict[str, Any], trials: int) -> str:
+    """How many seeds are below 0.5 at an evaluation point, or '' if the summary has no count."""
+    c = entry['curve']
+    if 'seeds_below_half' not in c or trials not in c['trials']:
+        return ''
+    return f"{c['seeds_below_half'][c['trials'].index(trials)]} of {entry['seeds']}"
+
+
 def first(entry: dict[str, Any], level: float, series: str = 'success_mean') -> int | None:
     """The first evaluation point at which a curve reaches level, or None."""
     c = entry['curve']
@@ -77,14 +87,14 @@ def learner_table(summary: dict[str, Any], points: tuple[int, ...] = POINTS) -> 
     final = summary['algorithms'][next(iter(summary['algorithms']))]['curve']['trials'][-1]
     head = ['learner', 'first 80%', '80% sustained (3 in a row)', 'first 90%',
             *[f'mean at {p}' for p in points], f'final ({final})', f'median at {MEDIAN_AT}',
-            'paper (Section V.C)']
+            f'seeds below 0.5 at {BELOW_HALF_AT}', 'paper (Section V.C)']
     lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
     for name, e in summary['algorithms'].items():
         lines.append('| ' + ' | '.join([
             e.get('label', label(name)), never(e['trials_to_80']),
             never(e['trials_to_80_sustained']), never(e['trials_to_90']),
             *[at(e, p) for p in points], at(e, e['curve']['trials'][-1]),
-            median(e, MEDIAN_AT), PAPER.get(name, '')]) + ' |')
+            median(e, MEDIAN_AT), below_half(e, BELOW_HALF_AT), PAPER.get(name, '')]) + ' |')
     return '\n'.join(lines)
 
 

@@ -69,6 +69,19 @@ def test_the_known_task_row_is_never_lspi_plus() -> None:
     assert 'final (300)' in table.splitlines()[0]
 
 
+def test_the_seeds_below_half_are_counted_at_trial_100() -> None:
+    s = summary()
+    lspi = s['algorithms']['lspi']
+    lspi['seeds'] = 20
+    lspi['curve']['seeds_below_half'] = [20 - min(t, 20) for t in TRIALS]  # 0 from trial 20
+    lspi['curve']['seeds_below_half'][TRIALS.index(100)] = 3
+    rows = {line.split('|')[1].strip(): [c.strip() for c in line.split('|')[1:-1]]
+            for line in write_results.learner_table(s).splitlines()}
+    column = rows['learner'].index('seeds below 0.5 at 100')
+    assert rows['LSPI'][column] == '3 of 20'
+    assert rows['Q-learning'][column] == ''  # a summary without the count: nothing made up
+
+
 def test_runtime_table_divides_cpu_time_by_the_cores() -> None:
     times = {'wall_s': 300.0, 'cpu_s': 180.0, 'load_before': 3.0, 'load_after': 4.5}
     record = {'config': {'algorithms': [*MEETS], 'seeds': 20, 'trials': 300}, 'jobs': 2,

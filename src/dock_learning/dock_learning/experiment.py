@@ -387,6 +387,8 @@ def summarize(results: Sequence[RunResult], algorithms: Sequence[str]) -> dict[s
                 'success_mean': _clean(mean),
                 'success_ci95': _clean(_ci95(success)),
                 'success_median': _clean(median),
+                # A mean over seeds hides how it is made: one seed stuck at 0 moves it by 0.05.
+                'seeds_below_half': (success < 0.5).sum(axis=0).tolist(),
                 'reward_per_step_mean': _clean(reward),
                 'actions_to_goal_mean': _clean(to_goal),
             },

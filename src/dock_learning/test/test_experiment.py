@@ -167,13 +167,14 @@ def test_trials_to_is_the_first_point_reaching_the_level() -> None:
 
 
 def test_summary_mean_and_interval() -> None:
-    """The mean over seeds and the Student-t 95% half-width of two runs."""
-    runs = [RunResult('q_learning', s, [0, 5], [0.0, v], [0.0, 0.0], [np.nan, 3.0], 1.0)
-            for s, v in enumerate([0.6, 1.0])]
+    """The mean over seeds, the Student-t 95% half-width and the seeds below 0.5 of two runs."""
+    runs = [RunResult('q_learning', s, [0, 5, 10], [0.0, v, 0.5], [0.0] * 3, [np.nan, 3.0, 3.0],
+                      1.0) for s, v in enumerate([0.4, 1.0])]
     curve = summarize(runs, ['q_learning'])['algorithms']['q_learning']['curve']
-    assert curve['success_mean'] == [0.0, pytest.approx(0.8)]
-    assert curve['success_ci95'][1] == pytest.approx(12.7062 * 0.2, rel=1e-4)
-    assert curve['actions_to_goal_mean'] == [None, 3.0]
+    assert curve['success_mean'] == [0.0, pytest.approx(0.7), 0.5]
+    assert curve['seeds_below_half'] == [2, 1, 0]
+    assert curve['success_ci95'][1] == pytest.approx(12.7062 * 0.3, rel=1e-4)
+    assert curve['actions_to_goal_mean'] == [None, 3.0, 3.0]
 
 
 def test_installed_executable_runs(tmp_path) -> None:
