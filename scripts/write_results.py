@@ -9,6 +9,8 @@ markers `<!-- BEGIN name -->` and `<!-- END name -->` with tables made from
 - the same Fig. 5 on other seeds: an `experiment --first-seed 20` summary.json (--heldout:
   its learners' table and the targets checked on it);
 - how far trials to 80% move with the seeds: scripts/seed_spread.py's JSON (--spread);
+- LSPI+'s mean at trial 15 split into first dockings and learning after them:
+  scripts/first_docking.py's JSON (--first-docking);
 - the sensitivity study: results/fidelity/sweep.json (scripts/sweep_fidelity.py, --sweep);
 and redraws docs/fig5.png, docs/fig5_wide.png and docs/fig5_heldout.png from the summaries.
 """
@@ -167,6 +169,31 @@ def spread_table(spread: dict[str, Any]) -> str:
     return '\n'.join(lines)
 
 
+def first_docking_table(record: dict[str, Any]) -> str:
+    """scripts/first_docking.py's split of a mean at trial N: first dockings, learning after."""
+    at, target = record['at'], record['target']
+
+    def fraction(value: float | None) -> str:
+        return '' if value is None else f'{value:.2f}'
+
+    lines = [f'| seeds | first docked within {at} trials | first-docking rate per learning '
+             f'trial | mean at {at}, measured | mean at {at}, from the rate and the learning '
+             f'after a first docking | mean at {at} at that rate, docking always from the '
+             f'first docking on |', '|---|---|---|---|---|---|']
+    for s in [*record['sets'], record['pooled']]:
+        lines.append(f'| {s["seeds"][0]}-{s["seeds"][1]} | {s["docked_by"]} of {s["seeds_n"]} '
+                     f'| {s["rate"]:.3f} | {s["mean_at"]:.2f} | {fraction(s["expected_at"])} '
+                     f'| {s["perfect_after_at"]:.2f} |')
+    needed = record['pooled']['rate_needed']
+    lines.append(f'| needed for a mean of {target} | | '
+                 f'{"over 1" if needed is None else f"{needed:.3f}"} | | {target} | |')
+    g = record['after_first'][:at]
+    lines += ['', '| trials after the first docking | ' + ' | '.join(map(str, range(len(g))))
+              + ' |', '|---|' + '---|' * len(g),
+              '| mean greedy success | ' + ' | '.join(fraction(v) for v in g) + ' |']
+    return '\n'.join(lines)
+
+
 def runtime_table(record: dict[str, Any], cores: int) -> str:
     """The bench's reproduction times (results/bench/learning.json's results) as a table.
 
@@ -245,6 +272,8 @@ def main(argv: list[str] | None = None) -> int:
                    help='Fig. 5 on seeds other than the reported ones')
     p.add_argument('--spread', default=str(ROOT / 'results' / 'fig5_spread.json'),
                    help="scripts/seed_spread.py's JSON")
+    p.add_argument('--first-docking', default=str(ROOT / 'results' / 'first_docking.json'),
+                   help="scripts/first_docking.py's JSON")
     p.add_argument('--sweep', default=str(ROOT / 'results' / 'fidelity' / 'sweep.json'))
     p.add_argument('--ceilings', default=str(ROOT / 'results' / 'bench' / 'ceilings.json'),
                    help="the bench's fixed-policy success rates per world")
@@ -272,7 +301,10 @@ def main(argv: list[str] | None = None) -> int:
     spread_path = pathlib.Path(args.spread)
     if spread_path.exists():
         blocks['spread'] = spread_table(json.loads(spread_path.read_text()))
-    for path in (fig5_path, wide_path, heldout_path, spread_path):
+    first_docking_path = pathlib.Path(args.first_docking)
+    if first_docking_path.exists():
+        blocks['first_docking'] = first_docking_table(json.loads(first_docking_path.read_text()))
+    for path in (fig5_path, wide_path, heldout_path, spread_path, first_docking_path):
         if not path.exists():
             print(f'{path} not found: its blocks and figure are left as they are')
     for item in args.extra:

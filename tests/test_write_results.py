@@ -5,7 +5,9 @@ import json
 import pathlib
 
 from dock_learning.algorithms import label
-from dock_learning.experiment import trials_sustained, trials_to
+from dock_learning.experiment import parse_args, trials_sustained, trials_to
+from dock_learning.trace import learning_trace
+from dock_sim.ceiling import toward_square
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -117,3 +119,48 @@ def test_seed_spread_tables_each_set_of_seeds_and_the_draws(tmp_path) -> None:
     cells = [c.strip() for c in row.split('|')[1:-1]]
     assert cells[:4] == ['Q-learning', '10', 'never', '10-never (never)']
     assert 70.0 <= float(cells[4].rstrip('%')) <= 80.0
+
+
+def test_first_docking_tables_its_json(tmp_path) -> None:
+    """scripts/first_docking.py follows the runs learning_trace follows, and is tabled.
+
+    Q-learning on the Fig. 5 world for 6 trials: each run's first docking and greedy success
+    after every trial must be those of learning_trace on the same seed, whether or not it
+    docked; the table has a row per set of seeds, one for them all and one for the rate
+    needed.
+    """
+    spec = importlib.util.spec_from_file_location('first_docking',
+                                                  ROOT / 'scripts' / 'first_docking.py')
+    first_docking = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(first_docking)
+    out = tmp_path / 'first.json'
+    assert first_docking.main(['--algorithm', 'q_learning', '--seeds', '2', '--set-size', '1',
+                               '--trials', '6', '--at', '3', '--jobs', '1',
+                               '--out', str(out)]) == 0
+    record = json.loads(out.read_text())
+    config, _ = parse_args(['--algorithms', 'q_learning'])
+    for run in record['runs']:
+        rows = learning_trace(config, 'q_learning', run['seed'], range(1, 7), toward_square,
+                              first_docking.STATE)
+        docked = [t for t, r in enumerate(rows, start=1) if r.outcomes.get('docked')]
+        assert run['first_docking'] == (docked[0] if docked else None)
+        assert run['success'] == [r.greedy_success for r in rows]
+    table = write_results.first_docking_table(record).splitlines()
+    assert [line.split('|')[1].strip() for line in table[2:5]] == ['0-0', '1-1', '0-1']
+    assert table[5].startswith('| needed for a mean of 0.9 |')
+    assert table[7].startswith('| trials after the first docking | 0 | 1 | 2 |')
+
+
+def test_first_docking_table_of_made_up_figures() -> None:
+    record = {'at': 2, 'target': 0.9, 'after_first': [0.5, 0.95, 0.97],
+              'sets': [{'seeds': [0, 19], 'docked_by': 16, 'seeds_n': 20, 'rate': 0.1234,
+                        'mean_at': 0.871, 'expected_at': 0.8649, 'perfect_after_at': 0.9321}],
+              'pooled': {'seeds': [0, 19], 'docked_by': 16, 'seeds_n': 20, 'rate': 0.1234,
+                         'mean_at': 0.871, 'expected_at': 0.8649, 'perfect_after_at': 0.9321,
+                         'rate_needed': 0.412}}
+    table = write_results.first_docking_table(record).splitlines()
+    assert table[2] == '| 0-19 | 16 of 20 | 0.123 | 0.87 | 0.86 | 0.93 |'
+    assert table[4] == '| needed for a mean of 0.9 | | 0.412 | | 0.9 | |'
+    assert table[8] == '| mean greedy success | 0.50 | 0.95 |'
+    record['pooled']['rate_needed'] = None
+    assert '| over 1 |' in write_results.first_docking_table(record)
