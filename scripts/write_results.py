@@ -12,7 +12,8 @@ markers `<!-- BEGIN name -->` and `<!-- END name -->` with tables made from
 - LSPI+'s mean at trial 15 split into first dockings and learning after them:
   scripts/first_docking.py's JSON (--first-docking);
 - the sensitivity study: results/fidelity/sweep.json (scripts/sweep_fidelity.py, --sweep);
-and redraws docs/fig5.png, docs/fig5_wide.png and docs/fig5_heldout.png from the summaries.
+and redraws docs/fig5.png, docs/fig5_wide.png and docs/fig5_heldout.png from the summaries,
+and docs/first_docking.png from scripts/first_docking.py's JSON.
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ from typing import Any
 
 from dock_learning.algorithms import label, PAPER_ALGORITHMS, TABULAR_ALGORITHMS
 from dock_learning.experiment import ExperimentConfig, caption_of, plot_curves, trials_to
+from dock_learning.first_docking import expected_mean
+import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PAPER = {  # Section V.C, in words and as trials to 80% where the paper gives them
@@ -194,6 +197,52 @@ def first_docking_table(record: dict[str, Any]) -> str:
     return '\n'.join(lines)
 
 
+def first_docking_figure(record: dict[str, Any], out: pathlib.Path,
+                         random_rate: float | None = None) -> None:
+    """Learning after a first docking, and the mean at trial N against the first-docking rate.
+
+    Left: g, the mean greedy success j trials after a seed's first docking. Right: the mean
+    at record['at'] that first dockings at each rate would give with that learning, and with
+    docking always from the first docking on; each set of seeds at its measured rate and mean,
+    a random policy's rate (random_rate) and the target as lines.
+    """
+    import matplotlib
+    matplotlib.use('Agg')
+    from matplotlib import pyplot as plt
+    at, target = record['at'], record['target']
+    g = np.array([np.nan if v is None else v for v in record['after_first']], dtype=float)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
+    left.plot(np.arange(len(g)), 100 * g, marker='o', markersize=3)
+    left.axhline(100 * target, color='k', linestyle=':', linewidth=1,
+                 label=f'{100 * target:.0f}%, the target of the mean after {at} trials')
+    left.set_xlabel("learning trials after a seed's first docking")
+    left.set_ylabel('mean greedy success (%)')
+    left.set_title(f"{record['label']}: learning after the first docking", fontsize=10)
+    rates = np.linspace(0.0, 0.6, 121)
+    before = record['before_first']
+    for curve, text, style in ((g[:at], 'with the learning on the left', '-'),
+                               (np.ones(at), 'docking always from the first docking on', '--')):
+        right.plot(rates, [100 * expected_mean(r, curve, before, at) for r in rates],
+                   linestyle=style, color='C0', label=text)
+    for s, marker in zip([*record['sets'], record['pooled']], 'osD^v'):
+        right.plot(s['rate'], 100 * s['mean_at'], marker=marker, linestyle='none', color='C1',
+                   label=f'seeds {s["seeds"][0]}-{s["seeds"][1]}, measured')
+    right.axhline(100 * target, color='k', linestyle=':', linewidth=1)
+    if random_rate is not None:
+        right.axvline(random_rate, color='grey', linestyle='-.', linewidth=1,
+                      label=f'a random policy ({random_rate:.3f} a trial)')
+    right.set_xlabel('first-docking rate per learning trial')
+    right.set_ylabel(f'mean greedy success after {at} trials (%)')
+    right.set_title(f'the mean after {at} trials and how soon seeds first dock', fontsize=10)
+    for ax in (left, right):
+        ax.set_ylim(0, 102)
+        ax.grid(alpha=0.3)
+        ax.legend(loc='lower right', fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+
+
 def runtime_table(record: dict[str, Any], cores: int) -> str:
     """The bench's reproduction times (results/bench/learning.json's results) as a table.
 
@@ -301,9 +350,14 @@ def main(argv: list[str] | None = None) -> int:
     spread_path = pathlib.Path(args.spread)
     if spread_path.exists():
         blocks['spread'] = spread_table(json.loads(spread_path.read_text()))
+    ceilings_path = pathlib.Path(args.ceilings)
+    ceilings = (json.loads(ceilings_path.read_text())['results'] if ceilings_path.exists()
+                else None)
     first_docking_path = pathlib.Path(args.first_docking)
+    first_docking = None
     if first_docking_path.exists():
-        blocks['first_docking'] = first_docking_table(json.loads(first_docking_path.read_text()))
+        first_docking = json.loads(first_docking_path.read_text())
+        blocks['first_docking'] = first_docking_table(first_docking)
     for path in (fig5_path, wide_path, heldout_path, spread_path, first_docking_path):
         if not path.exists():
             print(f'{path} not found: its blocks and figure are left as they are')
@@ -314,10 +368,15 @@ def main(argv: list[str] | None = None) -> int:
     written = sorted(blocks)
     for name, data in figures.items():
         figure(data, ROOT / 'docs' / name)
+    if first_docking is not None:
+        # The random policy's docking rate in the traced runs' world, where the bench has it.
+        world = (ceilings or {}).get(first_docking['env_kwargs'].get('preset', ''), {})
+        first_docking_figure(first_docking, ROOT / 'docs' / 'first_docking.png',
+                             world.get('random policy'))
+        figures['first_docking.png'] = first_docking
     blocks = {}
-    ceilings_path = pathlib.Path(args.ceilings)
-    if ceilings_path.exists():
-        blocks['ceilings'] = ceilings_table(json.loads(ceilings_path.read_text())['results'])
+    if ceilings is not None:
+        blocks['ceilings'] = ceilings_table(ceilings)
     sweep_path = pathlib.Path(args.sweep)
     if sweep_path.exists():
         blocks['sweep'] = sweep_table(json.loads(sweep_path.read_text()))

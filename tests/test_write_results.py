@@ -164,3 +164,13 @@ def test_first_docking_table_of_made_up_figures() -> None:
     assert table[8] == '| mean greedy success | 0.50 | 0.95 |'
     record['pooled']['rate_needed'] = None
     assert '| over 1 |' in write_results.first_docking_table(record)
+
+
+def test_first_docking_figure_is_drawn(tmp_path) -> None:
+    record = {'label': 'LSPI+', 'at': 3, 'target': 0.9, 'before_first': 0.05,
+              'after_first': [0.5, 0.8, 0.95, None],
+              'sets': [{'seeds': [0, 1], 'rate': 0.2, 'mean_at': 0.4}],
+              'pooled': {'seeds': [0, 1], 'rate': 0.2, 'mean_at': 0.4}}
+    out = tmp_path / 'first.png'
+    write_results.first_docking_figure(record, out, random_rate=0.057)
+    assert out.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
