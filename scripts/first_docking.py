@@ -131,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         'algorithm': args.algorithm, 'label': label(args.algorithm), 'env': config.env,
         'env_kwargs': dict(config.env_kwargs), 'trials': args.trials, 'at': args.at,
         'target': args.target, 'after_first': [None if np.isnan(v) else float(v) for v in g],
-        'before_first': before, 'sets': sets, 'pooled': pooled,
+        'before_first': None if np.isnan(before) else before, 'sets': sets, 'pooled': pooled,
         'runs': [{'seed': s, 'first_docking': k, 'success': v} for s, k, v in traced],
     }, indent=1))
     print(f'wrote {args.out}')

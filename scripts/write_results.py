@@ -219,7 +219,7 @@ def first_docking_figure(record: dict[str, Any], out: pathlib.Path,
     left.set_ylabel('mean greedy success (%)')
     left.set_title(f"{record['label']}: learning after the first docking", fontsize=10)
     rates = np.linspace(0.0, 0.6, 121)
-    before = record['before_first']
+    before = float('nan') if record['before_first'] is None else record['before_first']
     for curve, text, style in ((g[:at], 'with the learning on the left', '-'),
                                (np.ones(at), 'docking always from the first docking on', '--')):
         right.plot(rates, [100 * expected_mean(r, curve, before, at) for r in rates],

@@ -94,7 +94,8 @@ def expected_mean(rate: float, g: np.ndarray, before: float, at: int) -> float:
     """Mean success at trial `at` if first dockings come at `rate` and learning goes as g.
 
     sum over k = 1..at of rate (1 - rate)^(k - 1) g[at - k], plus (1 - rate)^at times the
-    success of a seed not yet docked.
+    success of a seed not yet docked (`before`, which may be NaN when rate is 1: with every
+    seed docked in its first trial none was ever seen undocked).
     """
     g = np.asarray(g, dtype=float)
     if not 0 <= rate <= 1:
@@ -103,7 +104,8 @@ def expected_mean(rate: float, g: np.ndarray, before: float, at: int) -> float:
         raise ValueError(f'g must be known for 0..{at - 1} trials after a first docking')
     k = np.arange(1, at + 1)
     first = rate * (1 - rate) ** (k - 1)
-    return float(first @ g[at - k] + (1 - rate) ** at * before)
+    undocked = (1 - rate) ** at
+    return float(first @ g[at - k] + (undocked * before if undocked else 0.0))
 
 
 def rate_needed(g: np.ndarray, before: float, at: int, target: float,

@@ -59,6 +59,8 @@ def test_expected_mean_is_the_mixture_over_first_docking_trials() -> None:
         p * 0.9 + p * (1 - p) * 0.4 + (1 - p) ** 2 * 0.05)
     assert expected_mean(1.0, g, 0.05, 2) == pytest.approx(0.9)
     assert expected_mean(0.0, g, 0.05, 2) == pytest.approx(0.05)
+    # Every seed docked in trial 1, so no success before a first docking was ever measured.
+    assert expected_mean(1.0, g, float('nan'), 2) == pytest.approx(0.9)
     with pytest.raises(ValueError, match='known for 0..2'):
         expected_mean(0.5, np.array([0.4, np.nan, 1.0]), 0.0, 3)
 
