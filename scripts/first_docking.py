@@ -83,9 +83,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--out', type=pathlib.Path,
                         default=ROOT / 'results' / 'first_docking.json')
     args = parser.parse_args(argv)
-    if not 1 <= args.at <= args.trials or args.seeds < 1 or args.set_size < 1:
-        parser.error(f'need --seeds and --set-size >= 1 and 1 <= --at <= --trials, got '
-                     f'{args.seeds}, {args.set_size}, {args.at} and {args.trials}')
+    if (not 1 <= args.at <= args.trials or args.seeds < 1 or args.set_size < 1
+            or args.first_seed < 0):
+        parser.error(f'need --first-seed >= 0, --seeds and --set-size >= 1 and 1 <= --at <= '
+                     f'--trials, got {args.first_seed}, {args.seeds}, {args.set_size}, '
+                     f'{args.at} and {args.trials}')
     try:
         config, _ = parse_args(['--algorithms', args.algorithm]
                                + [f'--env-arg={a}' for a in args.env_arg]

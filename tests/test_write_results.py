@@ -1,4 +1,4 @@
-"""scripts/write_results.py: the tables of docs/results.md, checked on made-up curves."""
+"""scripts/write_results.py, and the scripts whose JSON it tables: seed_spread, first_docking."""
 
 import importlib.util
 import json
@@ -11,10 +11,17 @@ from dock_sim.ceiling import toward_square
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-SPEC = importlib.util.spec_from_file_location('write_results',
-                                              ROOT / 'scripts' / 'write_results.py')
-write_results = importlib.util.module_from_spec(SPEC)
-SPEC.loader.exec_module(write_results)
+
+
+def script(name: str):
+    """scripts/NAME.py loaded as a module, to call its functions and main()."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / 'scripts' / f'{name}.py')
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+write_results = script('write_results')
 TRIALS = list(range(0, 301, 5))
 # Each made-up curve rises linearly from 0 to a level, reached at a trial: (trial, level).
 # These meet every target (Q-learning's 80% at 190, Dyna-Q's at 140, ..., LSPI's 0.9 at 30).
@@ -101,10 +108,7 @@ def test_seed_spread_tables_each_set_of_seeds_and_the_draws(tmp_path) -> None:
     Q-learning's runs cross 80% at trial 10 on seeds 0-1 and never on seeds 20-21 (0.5): a
     draw of 2 runs holds 80% only if both come from the first set, a quarter of the draws.
     """
-    spec = importlib.util.spec_from_file_location('seed_spread',
-                                                  ROOT / 'scripts' / 'seed_spread.py')
-    seed_spread = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(seed_spread)
+    seed_spread = script('seed_spread')
     header = 'algorithm,seed,trials,success,reward_per_step,actions_to_goal\n'
     for name, seeds, late in (('a', (0, 1), 0.9), ('b', (20, 21), 0.5)):
         (tmp_path / f'{name}.csv').write_text(header + ''.join(
@@ -129,10 +133,7 @@ def test_first_docking_tables_its_json(tmp_path) -> None:
     docked; the table has a row per set of seeds, one for them all and one for the rate
     needed.
     """
-    spec = importlib.util.spec_from_file_location('first_docking',
-                                                  ROOT / 'scripts' / 'first_docking.py')
-    first_docking = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(first_docking)
+    first_docking = script('first_docking')
     out = tmp_path / 'first.json'
     assert first_docking.main(['--algorithm', 'q_learning', '--seeds', '2', '--set-size', '1',
                                '--trials', '6', '--at', '3', '--jobs', '1',
@@ -149,6 +150,16 @@ def test_first_docking_tables_its_json(tmp_path) -> None:
     assert [line.split('|')[1].strip() for line in table[2:5]] == ['0-0', '1-1', '0-1']
     assert table[5].startswith('| needed for a mean of 0.9 |')
     assert table[7].startswith('| trials after the first docking | 0 | 1 | 2 |')
+
+
+@pytest.mark.parametrize('args', [['--at', '30', '--trials', '25'], ['--first-seed', '-1'],
+                                  ['--seeds', '0']])
+def test_first_docking_refuses_what_it_cannot_follow(args: list[str], capsys) -> None:
+    first_docking = script('first_docking')
+    with pytest.raises(SystemExit) as stop:
+        first_docking.main(args)
+    assert stop.value.code == 2
+    assert 'need --first-seed >= 0' in capsys.readouterr().err
 
 
 def test_first_docking_table_of_made_up_figures() -> None:
