@@ -25,7 +25,8 @@ from dock_learning.algorithms import label
 from dock_learning.errors import ConfigError
 from dock_learning.experiment import parse_args
 from dock_learning.first_docking import (after_first, before_first, docking_rate,
-                                         expected_mean, first_docked, rate_needed)
+                                         expected_mean, first_docked, known_until,
+                                         rate_needed)
 from dock_learning.trace import learning_trace
 from dock_sim.ceiling import toward_square
 
@@ -53,14 +54,10 @@ def summarise(first: list[int | None], success: np.ndarray, g: np.ndarray, befor
     rate = docking_rate(first, success.shape[1])
     return {'docked_by': sum(k is not None and k <= at for k in first), 'seeds_n': len(first),
             'rate': rate, 'mean_at': float(success[:, at - 1].mean()),
-            'expected_at': expected_mean(rate, g, before, at) if known(g, at) else None,
+            'expected_at': expected_mean(rate, g, before, at) if known_until(g, at) else None,
             # What the rate alone allows: every seed docking always from its first docking on.
             'perfect_after_at': expected_mean(rate, np.ones(at), before, at)}
 
-
-def known(g: np.ndarray, at: int) -> bool:
-    """Whether g is known for 0..at-1 trials after a first docking."""
-    return not np.isnan(g[:at]).any()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -100,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
         traced = [trace_seed(job) for job in jobs]
     else:
         with multiprocessing.get_context('fork').Pool(args.jobs) as pool:
-            traced = sorted(pool.map(trace_seed, jobs))
+            traced = pool.map(trace_seed, jobs)  # in the order of jobs: by seed
     first = [k for _, k, _ in traced]
     success = np.array([s for _, _, s in traced])
     g, before = after_first(first, success), before_first(first, success)
@@ -112,13 +109,13 @@ def main(argv: list[str] | None = None) -> int:
     pooled = {'seeds': [seeds[0], seeds[-1]],
               **summarise(first, success, g, before, args.at),
               'rate_needed': rate_needed(g, before, args.at, args.target)
-              if known(g, args.at) else None}
+              if known_until(g, args.at) else None}
     for s in [*sets, pooled]:
         print(f'seeds {s["seeds"][0]}-{s["seeds"][1]}: {s["docked_by"]} of {s["seeds_n"]} '
               f'docked by trial {args.at}, rate {s["rate"]:.3f} a trial; mean at {args.at} '
               f'{s["mean_at"]:.3f}, recombined {s["expected_at"]}, at most '
               f'{s["perfect_after_at"]:.3f} with success 1 from the first docking on')
-    if not known(g, args.at):
+    if not known_until(g, args.at):
         print(f'no seed was followed {args.at} trials past its first docking: no rate needed '
               f'is computed (more --trials, or earlier dockings)')
     else:

@@ -26,7 +26,7 @@ from typing import Sequence
 import numpy as np
 
 __all__ = ['after_first', 'before_first', 'docking_rate', 'expected_mean', 'first_docked',
-           'rate_needed']
+           'known_until', 'rate_needed']
 
 
 def first_docked(docked: Sequence[bool]) -> int | None:
@@ -90,6 +90,12 @@ def before_first(first: Sequence[int | None], success: np.ndarray) -> float:
     return float(values.mean()) if values.size else float('nan')
 
 
+def known_until(g: np.ndarray, at: int) -> bool:
+    """Whether g is known for 0..at-1 trials after a first docking, as expected_mean needs."""
+    g = np.asarray(g, dtype=float)
+    return 1 <= at <= len(g) and not np.isnan(g[:at]).any()
+
+
 def expected_mean(rate: float, g: np.ndarray, before: float, at: int) -> float:
     """Mean success at trial `at` if first dockings come at `rate` and learning goes as g.
 
@@ -100,7 +106,7 @@ def expected_mean(rate: float, g: np.ndarray, before: float, at: int) -> float:
     g = np.asarray(g, dtype=float)
     if not 0 <= rate <= 1:
         raise ValueError(f'rate must be in [0, 1], got {rate}')
-    if not 1 <= at <= len(g) or np.isnan(g[:at]).any():
+    if not known_until(g, at):
         raise ValueError(f'g must be known for 0..{at - 1} trials after a first docking')
     k = np.arange(1, at + 1)
     first = rate * (1 - rate) ** (k - 1)

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from dock_learning.first_docking import (after_first, before_first, docking_rate,
-                                         expected_mean, first_docked, rate_needed)
+                                         expected_mean, first_docked, known_until,
+                                         rate_needed)
 
 
 def test_first_docked_is_the_first_docking_trial() -> None:
@@ -63,6 +64,9 @@ def test_expected_mean_is_the_mixture_over_first_docking_trials() -> None:
     assert expected_mean(1.0, g, float('nan'), 2) == pytest.approx(0.9)
     with pytest.raises(ValueError, match='known for 0..2'):
         expected_mean(0.5, np.array([0.4, np.nan, 1.0]), 0.0, 3)
+    assert known_until(np.array([0.4, np.nan, 1.0]), 1)
+    assert not known_until(np.array([0.4, np.nan, 1.0]), 2)
+    assert not known_until(g, 4)  # past the trials g covers
 
 
 def test_rate_needed_is_where_the_expected_mean_first_reaches_the_target() -> None:
