@@ -2,11 +2,12 @@
 
 Prints Markdown tables and writes results/bench/learning.json (the reproduction's whole
 summary, its wall and CPU time and the load average around it) and results/bench/ceilings.json
-(per world: the optimal policy, the best policy constant on each grid reading's cells, a
-random policy); scripts/write_results.py turns them into the tables and figures of
-docs/results.md and docs/fidelity.md. The timed reproduction is the `experiment` default,
-exactly: the six learners of Fig. 5 x 20 seeds x 300 learning trials on the Fig. 5 world
-(dock_sim preset 'vicinity'), a greedy evaluation of 100 trials before learning and after
+(per world: the optimal policy, the best policy constant on each grid reading's cells, a random
+policy) and results/bench/resolution.json (the best policy constant on bins of Table IV's size
+and of finer ones, in the Fig. 5 world); scripts/write_results.py turns them into the tables
+and figures of docs/results.md and docs/fidelity.md. The timed reproduction is the `experiment`
+default, exactly: the six learners of Fig. 5 x 20 seeds x 300 learning trials on the Fig. 5
+world (dock_sim preset 'vicinity'), a greedy evaluation of 100 trials before learning and after
 every 5, on every core. LSPI+ knowing the task then runs the same way, timed apart (a row of
 the tables of its own). `--quick` runs 5 seeds x 50 trials instead.
 """
@@ -73,6 +74,26 @@ def world_ceilings(config: ExperimentConfig) -> dict[str, dict[str, float]]:
     return out
 
 
+RESOLUTIONS = ((10.0, 0.2), (5.0, 0.2), (2.0, 0.2), (2.0, 0.1))
+"""(alpha step in deg, distance step in m) of the bin grids whose best cell policy is found:
+Table IV's spacing first, then finer ones. None as fine as the 1 deg x 0.02 m grid the optimal
+policy is solved on: the projection votes with that grid's points, one per cell there."""
+
+
+def resolution_ceilings(config: ExperimentConfig) -> dict:
+    """The best policy constant on bins of each of RESOLUTIONS, in the Fig. 5 world."""
+    world = load_factory(config.env)(**dict(config.env_kwargs)).config
+    best = ceiling(world)
+    rows = []
+    for alpha_step, distance_step in RESOLUTIONS:
+        found = grid_ceiling(world, 'bins', best.policy, alpha_step_deg=alpha_step,
+                             distance_step_m=distance_step)
+        rows.append({'alpha_step_deg': alpha_step, 'distance_step_m': distance_step,
+                     'cells': int(found.table.size), 'projected': found.projected_success,
+                     'best': found.success, 'ci95': found.ci95})
+    return {'world': dict(config.env_kwargs), 'optimal policy': best.success, 'rows': rows}
+
+
 def timed(config: ExperimentConfig, jobs: int | None, scheduler: str | None
           ) -> tuple[dict, dict[str, float]]:
     """run_experiment's summary, and its wall time, CPU time and load average (1 min) around it.
@@ -136,6 +157,14 @@ def main() -> None:
                 ['world', *ceilings['vicinity']],
                 [[w, *e.values()] for w, e in ceilings.items()]))
     print(f'wrote {write("ceilings", ceilings)}')
+    resolution = resolution_ceilings(config)
+    print(table(f'Best policy constant on bins, by bin size, in the Fig. 5 world (optimal '
+                f'policy {resolution["optimal policy"]:.3f})',
+                ['alpha step (deg)', 'distance step (m)', 'cells', 'projected optimum',
+                 'best on the cells'],
+                [[r['alpha_step_deg'], r['distance_step_m'], r['cells'], r['projected'],
+                  r['best']] for r in resolution['rows']]))
+    print(f'wrote {write("resolution", resolution)}')
     if args.ceilings_only:
         return
     one, per_iteration = lstdq_times()

@@ -5,6 +5,8 @@ markers `<!-- BEGIN name -->` and `<!-- END name -->` with tables made from
 - the Fig. 5 reproduction: results/bench/learning.json (`make bench`: the learners' tables,
   the targets and the reproduction's time), or an `experiment` summary.json given with --fig5;
 - the fixed policies' success rates per world: results/bench/ceilings.json (`make bench`);
+- the best cell policy on bins of Table IV's size and finer: results/bench/resolution.json
+  (`make bench`, --resolution);
 - the harder world: an `experiment --env-arg preset=wide` summary.json (--wide);
 - the same Fig. 5 on other seeds: an `experiment --first-seed 20` summary.json (--heldout:
   its learners' table and the targets checked on it);
@@ -121,6 +123,7 @@ def targets_table(summary: dict[str, Any]) -> str:
 
     q, d, ps, de = (sus[n] for n in TABULAR_ALGORITHMS)
     lspi_90 = first(a['lspi'], 0.9, 'success_median')
+    last = a['lspi']['curve']['trials'][-1]  # the median LSPI ends at, beside the one at 35
     plus_90 = first(a['lspi_plus'], 0.9)
     best = {n: near_best(a[n]) for n in ('lspi', 'lspi_plus')}
     order = ('q_learning', 'dyna_q', 'dyna_q_ps', 'dyna_q_ps_de', 'lspi', 'lspi_plus')
@@ -134,7 +137,8 @@ def targets_table(summary: dict[str, Any]) -> str:
         ('Dyna-Q+PS+DE no later than Dyna-Q', never(de), no_later(de, d)),
         ('LSPI median greedy success >= 0.9 by trial 35 (paper about 31)',
          f'first at {never(lspi_90)}; median at 35: '
-         f'{value_at(a["lspi"], 35, "success_median"):.2f}',
+         f'{value_at(a["lspi"], 35, "success_median"):.2f}, at {last}: '
+         f'{a["lspi"]["curve"]["success_median"][-1]:.2f}',
          lspi_90 is not None and lspi_90 <= 35),
         ("LSPI+ (the paper's information) mean >= 0.9 by trial 15 (paper about 25)",
          f'first at {never(plus_90)}; mean at 15: {value_at(a["lspi_plus"], 15):.2f}',
@@ -271,6 +275,17 @@ def ceilings_table(ceilings: dict[str, dict[str, float]]) -> str:
     return '\n'.join(lines)
 
 
+def resolution_table(resolution: dict[str, Any]) -> str:
+    """The best policy constant on bins of each size, against the optimal policy."""
+    lines = ['| alpha step | distance step | cells | optimal policy projected onto them '
+             '| best policy on them | of the optimal policy |', '|---|---|---|---|---|---|']
+    optimal = resolution['optimal policy']
+    lines += [f'| {r["alpha_step_deg"]:g} deg | {r["distance_step_m"]:g} m | {r["cells"]} | '
+              f'{r["projected"]:.3f} | {r["best"]:.3f} +- {r["ci95"]:.3f} | '
+              f'{r["best"] - optimal:+.3f} |' for r in resolution['rows']]
+    return '\n'.join(lines)
+
+
 def sweep_table(sweep: dict[str, Any]) -> str:
     names = TABULAR_ALGORITHMS
     head = ['axis', 'value', *[f'{label(n)} at {sweep["rows"][0]["at_trial"]}' for n in names],
@@ -326,6 +341,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--sweep', default=str(ROOT / 'results' / 'fidelity' / 'sweep.json'))
     p.add_argument('--ceilings', default=str(ROOT / 'results' / 'bench' / 'ceilings.json'),
                    help="the bench's fixed-policy success rates per world")
+    p.add_argument('--resolution',
+                   default=str(ROOT / 'results' / 'bench' / 'resolution.json'),
+                   help="the bench's best cell policies by bin size")
     p.add_argument('--extra', action='append', default=[], metavar='BLOCK=SUMMARY',
                    help="a learner table from another experiment's summary.json into the "
                         'block of that name in docs/results.md (repeatable)')
@@ -377,6 +395,10 @@ def main(argv: list[str] | None = None) -> int:
     blocks = {}
     if ceilings is not None:
         blocks['ceilings'] = ceilings_table(ceilings)
+    resolution_path = pathlib.Path(args.resolution)
+    if resolution_path.exists():
+        blocks['resolution'] = resolution_table(
+            json.loads(resolution_path.read_text())['results'])
     sweep_path = pathlib.Path(args.sweep)
     if sweep_path.exists():
         blocks['sweep'] = sweep_table(json.loads(sweep_path.read_text()))

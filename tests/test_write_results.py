@@ -63,6 +63,24 @@ def test_a_missed_target_is_marked(changed: dict, row: int) -> None:
     assert marks[row] == '**no**'
 
 
+def test_the_lspi_target_gives_the_median_at_35_and_at_the_end() -> None:
+    s = summary(lspi=(70, 0.9))  # the median climbs linearly to 0.9 at trial 70
+    s['algorithms']['lspi']['curve']['success_median'][-1] = 0.91
+    row = write_results.targets_table(s).splitlines()[2 + 4]
+    assert row.split('|')[2].strip() == 'first at 70; median at 35: 0.45, at 300: 0.91'
+
+
+def test_resolution_table_gives_each_bin_size_against_the_optimum() -> None:
+    rows = [{'alpha_step_deg': 10.0, 'distance_step_m': 0.2, 'cells': 240, 'projected': 0.892,
+             'best': 0.9196, 'ci95': 0.0053},
+            {'alpha_step_deg': 1.0, 'distance_step_m': 0.05, 'cells': 9600,
+             'projected': 0.957, 'best': 0.982, 'ci95': 0.0026}]
+    lines = write_results.resolution_table({'optimal policy': 0.9876, 'rows': rows}
+                                           ).splitlines()
+    assert lines[2] == '| 10 deg | 0.2 m | 240 | 0.892 | 0.920 +- 0.005 | -0.068 |'
+    assert lines[3] == '| 1 deg | 0.05 m | 9600 | 0.957 | 0.982 +- 0.003 | -0.006 |'
+
+
 def test_intervals_that_overlap_are_a_miss() -> None:
     s = summary(q_learning=(50, 0.85))
     s['algorithms']['q_learning']['curve']['success_ci95'] = [0.05] * len(TRIALS)

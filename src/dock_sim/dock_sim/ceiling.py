@@ -192,16 +192,19 @@ def _success_and_visits(grid, table: np.ndarray, config: WorldConfig, trials: in
 
 def grid_ceiling(config: WorldConfig | None = None, reading: str = 'bins',
                  policy: GridPolicy | None = None, trials: int = 4000, rounds: int = 2,
-                 final_trials: int = 10_000, seed: int = 1) -> GridCeiling:
+                 final_trials: int = 10_000, seed: int = 1, alpha_step_deg: float = 10.0,
+                 distance_step_m: float = 0.2) -> GridCeiling:
     """The best policy constant on the cells of Table IV's grid read as `reading`.
 
     The optimal policy (given, or solved) is projected onto the cells by majority vote over
     its fine grid's points; then, for `rounds` passes over the cells the policy visits (most
     visited first), a cell's action is flipped and kept if `trials` trials on seed `seed`
-    dock more often. The result is measured on `final_trials` trials of another seed.
+    dock more often. The result is measured on `final_trials` trials of another seed. The
+    steps default to Table IV's spacing; finer ones tell how much a finer grid would allow.
     """
     c = config or WorldConfig()
-    grid = make_grid(reading, c.observation_low, c.observation_high)
+    grid = make_grid(reading, c.observation_low, c.observation_high, alpha_step_deg,
+                     distance_step_m)
     policy = policy or optimal_policy(c)
     points = np.stack([g.ravel() for g in np.meshgrid(policy.alpha, policy.distance,
                                                        indexing='ij')], axis=1)

@@ -78,3 +78,17 @@ def test_a_random_policy_rarely_docks() -> None:
     """Uniformly random turns dock a few percent of the default world's trials."""
     rate = np.mean(evaluate_policy(random_policy(0), trials=4000) == Outcome.DOCKED)
     assert 0.0 < rate < 0.05
+
+
+def test_a_finer_grid_has_cells_of_its_own_step_and_allows_no_less(default_ceiling) -> None:
+    """grid_ceiling on 5 deg bins builds that grid, and its best policy is no worse.
+
+    Every policy on the 10 deg bins is also one on the 5 deg bins (each 10 deg bin is two
+    5 deg ones), so the finer grid's best can only be lower by the search's noise.
+    """
+    config = WorldConfig()
+    runs = {step: grid_ceiling(config, 'bins', default_ceiling.policy, trials=600, rounds=1,
+                               final_trials=3000, alpha_step_deg=step) for step in (10.0, 5.0)}
+    fine = make_grid('bins', config.observation_low, config.observation_high, 5.0)
+    assert runs[5.0].table.shape == (fine.n_cells,) == (2 * runs[10.0].table.size,)
+    assert runs[5.0].success >= runs[10.0].success - 0.02
