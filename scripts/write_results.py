@@ -12,7 +12,8 @@ markers `<!-- BEGIN name -->` and `<!-- END name -->` with tables made from
   its learners' table and the targets checked on it);
 - how far trials to 80% move with the seeds: scripts/seed_spread.py's JSON (--spread);
 - LSPI+'s mean at trial 15 split into first dockings and learning after them:
-  scripts/first_docking.py's JSON (--first-docking);
+  scripts/first_docking.py's JSON (--first-docking; another learner's beside it in the
+  figure, --first-docking-beside);
 - the sensitivity study: results/fidelity/sweep.json (scripts/sweep_fidelity.py, --sweep);
 and redraws docs/fig5.png, docs/fig5_wide.png and docs/fig5_heldout.png from the summaries,
 and docs/first_docking.png from scripts/first_docking.py's JSON.
@@ -202,29 +203,37 @@ def first_docking_table(record: dict[str, Any]) -> str:
 
 
 def first_docking_figure(record: dict[str, Any], out: pathlib.Path,
-                         random_rate: float | None = None) -> None:
+                         random_rate: float | None = None,
+                         beside: dict[str, Any] | None = None) -> None:
     """Learning after a first docking, and the mean at trial N against the first-docking rate.
 
-    Left: g, the mean greedy success j trials after a seed's first docking. Right: the mean
-    at record['at'] that first dockings at each rate would give with that learning, and with
-    docking always from the first docking on; each set of seeds at its measured rate and mean,
-    a random policy's rate (random_rate) and the target as lines.
+    Left: g, the mean greedy success j trials after a seed's first docking, and the g of
+    another learner's record (beside) for comparison. Right: the mean at record['at'] that
+    first dockings at each rate would give with record's learning, and with docking always
+    from the first docking on; each set of seeds at its measured rate and mean, a random
+    policy's rate (random_rate) and the target as lines.
     """
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib import pyplot as plt
     at, target = record['at'], record['target']
-    g = np.array([np.nan if v is None else v for v in record['after_first']], dtype=float)
+    def after_first(r: dict[str, Any]) -> np.ndarray:
+        return np.array([np.nan if v is None else v for v in r['after_first']], dtype=float)
+
+    g = after_first(record)
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
-    left.plot(np.arange(len(g)), 100 * g, marker='o', markersize=3)
+    for r, color in ((record, 'C0'), *([(beside, 'C2')] if beside else [])):
+        left.plot(100 * after_first(r), marker='o', markersize=3, color=color,
+                  label='{} (seeds {}-{})'.format(r['label'], *r['pooled']['seeds']))
     left.axhline(100 * target, color='k', linestyle=':', linewidth=1,
-                 label=f'{100 * target:.0f}%, the target of the mean after {at} trials')
+                 label=f"{100 * target:.0f}%, the target of {record['label']}'s mean after "
+                       f'{at} trials')
     left.set_xlabel("learning trials after a seed's first docking")
     left.set_ylabel('mean greedy success (%)')
-    left.set_title(f"{record['label']}: learning after the first docking", fontsize=10)
+    left.set_title('learning after the first docking', fontsize=10)
     rates = np.linspace(0.0, 0.6, 121)
     before = float('nan') if record['before_first'] is None else record['before_first']
-    for curve, text, style in ((g[:at], 'with the learning on the left', '-'),
+    for curve, text, style in ((g[:at], f"with {record['label']}'s learning on the left", '-'),
                                (np.ones(at), 'docking always from the first docking on', '--')):
         right.plot(rates, [100 * expected_mean(r, curve, before, at) for r in rates],
                    linestyle=style, color='C0', label=text)
@@ -237,7 +246,8 @@ def first_docking_figure(record: dict[str, Any], out: pathlib.Path,
                       label=f'a random policy ({random_rate:.3f} a trial)')
     right.set_xlabel('first-docking rate per learning trial')
     right.set_ylabel(f'mean greedy success after {at} trials (%)')
-    right.set_title(f'the mean after {at} trials and how soon seeds first dock', fontsize=10)
+    right.set_title(f"{record['label']}: the mean after {at} trials and how soon seeds first "
+                    'dock', fontsize=10)
     for ax in (left, right):
         ax.set_ylim(0, 102)
         ax.grid(alpha=0.3)
@@ -338,6 +348,10 @@ def main(argv: list[str] | None = None) -> int:
                    help="scripts/seed_spread.py's JSON")
     p.add_argument('--first-docking', default=str(ROOT / 'results' / 'first_docking.json'),
                    help="scripts/first_docking.py's JSON")
+    p.add_argument('--first-docking-beside',
+                   default=str(ROOT / 'results' / 'first_docking_lspi.json'),
+                   help="another learner's first_docking.py JSON, whose learning after the "
+                        'first docking is drawn beside (if the file exists)')
     p.add_argument('--sweep', default=str(ROOT / 'results' / 'fidelity' / 'sweep.json'))
     p.add_argument('--ceilings', default=str(ROOT / 'results' / 'bench' / 'ceilings.json'),
                    help="the bench's fixed-policy success rates per world")
@@ -389,8 +403,10 @@ def main(argv: list[str] | None = None) -> int:
     if first_docking is not None:
         # The random policy's docking rate in the traced runs' world, where the bench has it.
         world = (ceilings or {}).get(first_docking['env_kwargs'].get('preset', ''), {})
+        beside_path = pathlib.Path(args.first_docking_beside)
+        beside = json.loads(beside_path.read_text()) if beside_path.exists() else None
         first_docking_figure(first_docking, ROOT / 'docs' / 'first_docking.png',
-                             world.get('random policy'))
+                             world.get('random policy'), beside)
         figures['first_docking.png'] = first_docking
     blocks = {}
     if ceilings is not None:

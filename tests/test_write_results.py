@@ -203,3 +203,6 @@ def test_first_docking_figure_is_drawn(tmp_path) -> None:
     out = tmp_path / 'first.png'
     write_results.first_docking_figure(record, out, random_rate=0.057)
     assert out.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    beside = {**record, 'label': 'LSPI', 'after_first': [0.3, 0.4, None, 0.6, 0.7]}
+    write_results.first_docking_figure(record, out, beside=beside)  # a longer g beside
+    assert out.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
