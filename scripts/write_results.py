@@ -217,6 +217,7 @@ def first_docking_figure(record: dict[str, Any], out: pathlib.Path,
     matplotlib.use('Agg')
     from matplotlib import pyplot as plt
     at, target = record['at'], record['target']
+
     def after_first(r: dict[str, Any]) -> np.ndarray:
         return np.array([np.nan if v is None else v for v in r['after_first']], dtype=float)
 
