@@ -3,7 +3,9 @@
 For each learner in the files: where its mean holds 80% (three evaluations in a row) on each
 file's seeds, and the middle 95% of the same figure over 20-run draws with replacement from
 all its runs (dock_learning.spread). docs/results.md runs it on the Fig. 5 runs of seeds 0-19
-and 20-39; `write_results.py` makes its table from the JSON this writes.
+and 20-39; `write_results.py` makes its table from the JSON this writes. With --order-at T it
+also draws the same seeds for the six learners of Fig. 5 and tells how often their means at
+trial T are in the paper's order, and each neighbouring pair (dock_learning.spread.FIG5_ORDER).
 """
 
 from __future__ import annotations
@@ -17,9 +19,31 @@ import dock_learning  # noqa: F401  (first: it keeps BLAS single-threaded, befor
 
 from dock_learning.algorithms import ALGORITHMS, label, PAPER_ALGORITHMS
 from dock_learning.experiment import trials_sustained
-from dock_learning.spread import crossing_spread, read_runs
+from dock_learning.spread import crossing_spread, FIG5_ORDER, order_shares, read_runs
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def ordering_at(runs: dict, trial: int, sample: int, draws: int) -> dict:
+    """order_shares at one evaluation of read_runs' runs, with each learner's mean over all."""
+    at_trial, seeds = {}, {}
+    for name, _ in FIG5_ORDER:
+        if name not in runs:
+            raise ValueError(f'--order-at needs runs of every Fig. 5 learner; none of {name}')
+        trials, success, seeds[name] = runs[name]
+        if trial not in trials:
+            raise ValueError(f'--order-at {trial}: {name} is evaluated at trials {trials[0]}, '
+                             f'{trials[1]}, ... {trials[-1]} only')
+        at_trial[name] = success[:, trials.index(trial)]
+    if len({tuple(s) for s in seeds.values()}) > 1:
+        raise ValueError('--order-at needs the same seeds for every learner')
+    chain, pairs = order_shares(at_trial, FIG5_ORDER, sample, draws)
+    return {'at': trial, 'runs': len(seeds['lspi']),
+            'means': {label(n): float(at_trial[n].mean()) for n, _ in FIG5_ORDER},
+            'share': chain,
+            'pairs': [{'lower': label(a), 'op': op, 'upper': label(b), 'share': share}
+                      for ((a, op), (b, _)), share in zip(zip(FIG5_ORDER, FIG5_ORDER[1:]),
+                                                          pairs)]}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -29,12 +53,17 @@ def main(argv: list[str] | None = None) -> int:
                                                  'its own seeds)')
     parser.add_argument('--sample', type=int, default=20, help='runs per draw (default: 20)')
     parser.add_argument('--draws', type=int, default=2000, help='draws (default: 2000)')
+    parser.add_argument('--order-at', type=int, metavar='TRIAL',
+                        help="also how often the Fig. 5 learners' means at this trial are in "
+                             "the paper's order, over the same draws of seeds")
     parser.add_argument('--out', type=pathlib.Path,
                         default=ROOT / 'results' / 'fig5_spread.json')
     args = parser.parse_args(argv)
     try:
         everything = read_runs(args.runs)
         per_file = [read_runs([path]) for path in args.runs]
+        ordering = None if args.order_at is None else ordering_at(
+            everything, args.order_at, args.sample, args.draws)
     except (OSError, ValueError, KeyError) as e:
         print(f'seed_spread: error: {e}', file=sys.stderr)
         return 2
@@ -57,10 +86,16 @@ def main(argv: list[str] | None = None) -> int:
             f'seeds {s["seeds"][0]}-{s["seeds"][1]}: {s["sustained_80"]}' for s in sets)
             + f'; {args.sample} of {len(seeds)} drawn: {spread.low}-{spread.high} '
               f'(median {spread.median}, never {spread.never:.3f})')
+    record = {'sample': args.sample, 'draws': args.draws, 'files': [str(p) for p in args.runs],
+              'learners': learners}
+    if ordering is not None:
+        record['ordering'] = ordering
+        print(f'means at trial {ordering["at"]} in the paper\'s order in '
+              f'{ordering["share"]:.3f} of the draws; ' + ', '.join(
+                  f'{p["lower"]} {p["op"]} {p["upper"]}: {p["share"]:.3f}'
+                  for p in ordering['pairs']))
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps({'sample': args.sample, 'draws': args.draws,
-                                    'files': [str(p) for p in args.runs],
-                                    'learners': learners}, indent=1))
+    args.out.write_text(json.dumps(record, indent=1))
     print(f'wrote {args.out}')
     return 0
 

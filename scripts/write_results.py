@@ -11,6 +11,8 @@ markers `<!-- BEGIN name -->` and `<!-- END name -->` with tables made from
 - the same Fig. 5 on other seeds: an `experiment --first-seed 20` summary.json (--heldout:
   its learners' table and the targets checked on it);
 - how far trials to 80% move with the seeds: scripts/seed_spread.py's JSON (--spread);
+- how often the paper's ordering at trial 100 holds on 20 seeds: scripts/seed_spread.py
+  --order-at's JSON (--ordering);
 - LSPI+'s mean at trial 15 split into first dockings and learning after them:
   scripts/first_docking.py's JSON (--first-docking; another learner's beside it in the
   figure, --first-docking-beside);
@@ -31,6 +33,7 @@ from typing import Any
 from dock_learning.algorithms import label, PAPER_ALGORITHMS, TABULAR_ALGORITHMS
 from dock_learning.experiment import ExperimentConfig, caption_of, plot_curves, trials_to
 from dock_learning.first_docking import expected_mean
+from dock_learning.spread import FIG5_ORDER, in_order
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -127,8 +130,7 @@ def targets_table(summary: dict[str, Any]) -> str:
     last = a['lspi']['curve']['trials'][-1]  # the median LSPI ends at, beside the one at 35
     plus_90 = first(a['lspi_plus'], 0.9)
     best = {n: near_best(a[n]) for n in ('lspi', 'lspi_plus')}
-    order = ('q_learning', 'dyna_q', 'dyna_q_ps', 'dyna_q_ps_de', 'lspi', 'lspi_plus')
-    v = [c100[n] for n in order]
+    v = [c100[n] for n, _ in FIG5_ORDER]
     rows = [
         ('Q-learning sustains 80% within 150-300 trials (paper 223)', never(q),
          within(q, 150, 300)),
@@ -149,7 +151,7 @@ def targets_table(summary: dict[str, Any]) -> str:
          no_later(best['lspi_plus'], best['lspi'])),
         ('at trial 100: Q-learning < Dyna-Q <= Dyna-Q+PS <= Dyna-Q+PS+DE < LSPI <= LSPI+',
          ' / '.join(f'{x:.3f}' for x in v),
-         v[0] < v[1] <= v[2] <= v[3] < v[4] <= v[5]),
+         in_order(v)),
         ("at trial 100: Q-learning's and LSPI's 95% intervals apart",
          f'{c100["q_learning"]:.2f} +- {half["q_learning"]:.2f} / '
          f'{c100["lspi"]:.2f} +- {half["lspi"]:.2f}',
@@ -174,6 +176,18 @@ def spread_table(spread: dict[str, Any]) -> str:
                      + ' | '.join(never(s['sustained_80']) for s in e['sets'])
                      + f' | {never(d["low"])}-{never(d["high"])} ({never(d["median"])}) | '
                        f'{d["never"]:.1%} |')
+    return '\n'.join(lines)
+
+
+def ordering_table(spread: dict[str, Any]) -> str:
+    """seed_spread.py --order-at: how often each step of the paper's ordering holds."""
+    o = spread['ordering']
+    head = [f'{p["lower"]} {p["op"]} {p["upper"]}' for p in o['pairs']] + ['all six in order']
+    lines = ['| at trial ' + str(o['at']) + ' | ' + ' | '.join(head) + ' |',
+             '|---|' + '---|' * len(head),
+             f'| share of {spread["draws"]} draws of {spread["sample"]} of the {o["runs"]} '
+             'seeds | ' + ' | '.join(f'{p["share"]:.2f}' for p in o['pairs'])
+             + f' | {o["share"]:.2f} |']
     return '\n'.join(lines)
 
 
@@ -347,6 +361,8 @@ def main(argv: list[str] | None = None) -> int:
                    help='Fig. 5 on seeds other than the reported ones')
     p.add_argument('--spread', default=str(ROOT / 'results' / 'fig5_spread.json'),
                    help="scripts/seed_spread.py's JSON")
+    p.add_argument('--ordering', default=str(ROOT / 'results' / 'fig5_100seeds_spread.json'),
+                   help="scripts/seed_spread.py --order-at's JSON")
     p.add_argument('--first-docking', default=str(ROOT / 'results' / 'first_docking.json'),
                    help="scripts/first_docking.py's JSON")
     p.add_argument('--first-docking-beside',
@@ -383,6 +399,9 @@ def main(argv: list[str] | None = None) -> int:
     spread_path = pathlib.Path(args.spread)
     if spread_path.exists():
         blocks['spread'] = spread_table(json.loads(spread_path.read_text()))
+    ordering_path = pathlib.Path(args.ordering)
+    if ordering_path.exists():
+        blocks['ordering'] = ordering_table(json.loads(ordering_path.read_text()))
     ceilings_path = pathlib.Path(args.ceilings)
     ceilings = (json.loads(ceilings_path.read_text())['results'] if ceilings_path.exists()
                 else None)
@@ -391,7 +410,8 @@ def main(argv: list[str] | None = None) -> int:
     if first_docking_path.exists():
         first_docking = json.loads(first_docking_path.read_text())
         blocks['first_docking'] = first_docking_table(first_docking)
-    for path in (fig5_path, wide_path, heldout_path, spread_path, first_docking_path):
+    for path in (fig5_path, wide_path, heldout_path, spread_path, ordering_path,
+                 first_docking_path):
         if not path.exists():
             print(f'{path} not found: its blocks and figure are left as they are')
     for item in args.extra:

@@ -143,6 +143,48 @@ def test_seed_spread_tables_each_set_of_seeds_and_the_draws(tmp_path) -> None:
     assert 70.0 <= float(cells[4].rstrip('%')) <= 80.0
 
 
+def ordering_runs(path: pathlib.Path, level: dict[str, float], seeds=(0, 1, 2, 3)) -> None:
+    """A runs.csv of the six Fig. 5 learners, each run flat at its learner's level."""
+    path.write_text('algorithm,seed,trials,success,reward_per_step,actions_to_goal\n' + ''.join(
+        f'{n},{s},{t},{v},-1.0,5.0\n' for n, v in level.items() for s in seeds
+        for t in (0, 50, 100)))
+
+
+def test_seed_spread_orders_the_learners_at_a_trial_and_tables_it(tmp_path) -> None:
+    """--order-at 100: every learner flat, in order but for LSPI level with Dyna-Q+PS+DE.
+
+    The strict step fails in every draw, so no draw is in order; every other pair always is.
+    """
+    seed_spread = script('seed_spread')
+    level = {'q_learning': 0.5, 'dyna_q': 0.8, 'dyna_q_ps': 0.85, 'dyna_q_ps_de': 0.88,
+             'lspi': 0.88, 'lspi_plus': 0.95}
+    ordering_runs(tmp_path / 'runs.csv', level)
+    out = tmp_path / 'order.json'
+    assert seed_spread.main(['--runs', str(tmp_path / 'runs.csv'), '--order-at', '100',
+                             '--draws', '100', '--out', str(out)]) == 0
+    head, _, row = write_results.ordering_table(json.loads(out.read_text())).splitlines()
+    assert head.split('|')[1:3] == [' at trial 100 ', ' Q-learning < Dyna-Q ']
+    assert head.split('|')[-2].strip() == 'all six in order'
+    assert row.split('|')[1].strip() == 'share of 100 draws of 20 of the 4 seeds'
+    assert [c.strip() for c in row.split('|')[2:-1]] == ['1.00', '1.00', '1.00', '0.00',
+                                                         '1.00', '0.00']
+
+
+@pytest.mark.parametrize('drop, trial, message', [
+    ('dyna_q', 100, 'needs runs of every Fig. 5 learner; none of dyna_q'),
+    (None, 75, '--order-at 75: q_learning is evaluated at trials 0, 50, ... 100 only'),
+])
+def test_seed_spread_refuses_an_ordering_it_cannot_draw(tmp_path, capsys, drop, trial,
+                                                        message) -> None:
+    level = {n: 0.5 for n in ('q_learning', 'dyna_q', 'dyna_q_ps', 'dyna_q_ps_de', 'lspi',
+                              'lspi_plus') if n != drop}
+    ordering_runs(tmp_path / 'runs.csv', level)
+    assert script('seed_spread').main(['--runs', str(tmp_path / 'runs.csv'), '--order-at',
+                                       str(trial), '--out', str(tmp_path / 'o.json')]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / 'o.json').exists()
+
+
 def test_first_docking_tables_its_json(tmp_path) -> None:
     """scripts/first_docking.py follows the runs learning_trace follows, and is tabled.
 

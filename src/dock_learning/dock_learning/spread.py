@@ -4,7 +4,9 @@ A learner's "trials to 80%" is where the mean over its 20 seeds first reaches 80
 three evaluations in a row), one number from one set of seeds; the paper's are one run each.
 Drawing 20 runs with replacement from all the runs there are (say seeds 0-39) and taking the
 same figure of each draw's mean shows how far it moves from one set of 20 seeds to another:
-the range in which the middle 95% of the draws fall.
+the range in which the middle 95% of the draws fall. The same draws of seeds, taken for every
+learner at once, tell how often the paper's ordering of the learners' means holds on a set of
+20 seeds (order_shares).
 """
 
 from __future__ import annotations
@@ -18,7 +20,13 @@ import numpy as np
 
 from dock_learning.experiment import trials_sustained
 
-__all__ = ['CrossingSpread', 'crossing_spread', 'read_runs']
+__all__ = ['CrossingSpread', 'FIG5_ORDER', 'crossing_spread', 'in_order', 'order_shares',
+           'read_runs']
+
+FIG5_ORDER = (('q_learning', '<'), ('dyna_q', '<='), ('dyna_q_ps', '<='), ('dyna_q_ps_de', '<'),
+              ('lspi', '<='), ('lspi_plus', None))
+"""The paper's ordering of the Fig. 5 means (Section V.C), lowest first: each learner and how
+it compares to the next (Q-learning < Dyna-Q <= Dyna-Q+PS <= Dyna-Q+PS+DE < LSPI <= LSPI+)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -54,6 +62,40 @@ def crossing_spread(success: np.ndarray, trials: Sequence[int], level: float = 0
     percentiles = np.percentile(values, [2.5, 50, 97.5], method='inverted_cdf')
     return CrossingSpread(*(None if np.isinf(v) else int(v) for v in percentiles),
                           never=float(np.mean(np.isinf(values))))
+
+
+def in_order(values: Sequence[float], order: Sequence[tuple[str, str | None]] = FIG5_ORDER
+             ) -> bool:
+    """Whether values, one per learner of order, compare as order says ('<' or '<=')."""
+    return all(a < b if op == '<' else a <= b
+               for a, b, (_, op) in zip(values, values[1:], order))
+
+
+def order_shares(at_trial: dict[str, np.ndarray], order: Sequence[tuple[str, str | None]]
+                 = FIG5_ORDER, sample: int = 20, draws: int = 2000, seed: int = 0
+                 ) -> tuple[float, list[float]]:
+    """How often a draw of seeds has its learners' means in order, and each neighbouring pair.
+
+    at_trial maps each learner of order to its runs' success at one evaluation, the same
+    seeds in the same order for every learner (as one `experiment` run gives them). Each draw
+    takes `sample` seeds with replacement, the same seeds for every learner, as a set of seeds
+    of the Fig. 5 table is shared by all of them. Returns the share of draws whose means are
+    in order, and for each neighbouring pair of order the share in which that pair is.
+    """
+    names = [name for name, _ in order]
+    missing = [n for n in names if n not in at_trial]
+    if missing:
+        raise ValueError(f'no runs of {", ".join(missing)}; the ordering needs all of '
+                         f'{", ".join(names)}')
+    values = np.array([np.asarray(at_trial[n], dtype=float) for n in names])
+    if values.ndim != 2 or not values.shape[1]:
+        raise ValueError('every learner needs the same number of runs, at least one')
+    rows = np.random.default_rng(seed).integers(0, values.shape[1], (draws, sample))
+    means = values[:, rows].mean(axis=2)  # (learners, draws)
+    pairs = [np.mean(means[i] < means[i + 1] if op == '<' else means[i] <= means[i + 1])
+             for i, (_, op) in enumerate(order[:-1])]
+    chain = np.mean([in_order(m, order) for m in means.T])
+    return float(chain), [float(p) for p in pairs]
 
 
 def read_runs(paths: Iterable[pathlib.Path]) -> dict[str, tuple[list[int], np.ndarray,

@@ -1,11 +1,11 @@
-"""dock_learning.spread: the bootstrap of trials to 80% over runs, and reading runs.csv."""
+"""dock_learning.spread: the bootstrap of trials to 80% and of the ordering, reading runs.csv."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from dock_learning.spread import crossing_spread, read_runs
+from dock_learning.spread import crossing_spread, FIG5_ORDER, in_order, order_shares, read_runs
 
 TRIALS = [0, 5, 10, 15, 20, 25]
 
@@ -47,6 +47,39 @@ def test_the_spread_widens_with_fewer_runs_per_draw() -> None:
 def test_a_bad_shape_is_refused() -> None:
     with pytest.raises(ValueError, match='points'):
         crossing_spread(np.zeros((3, 4)), TRIALS)
+
+
+def test_in_order_keeps_the_papers_strict_and_non_strict_steps() -> None:
+    """Q-learning < Dyna-Q <= Dyna-Q+PS <= Dyna-Q+PS+DE < LSPI <= LSPI+: ties only where <=."""
+    assert in_order([0.1, 0.2, 0.2, 0.2, 0.3, 0.3])
+    assert not in_order([0.2, 0.2, 0.2, 0.2, 0.3, 0.3])  # Q-learning level with Dyna-Q
+    assert not in_order([0.1, 0.2, 0.2, 0.3, 0.3, 0.4])  # LSPI level with Dyna-Q+PS+DE
+    assert not in_order([0.1, 0.3, 0.2, 0.3, 0.4, 0.5])  # Dyna-Q above Dyna-Q+PS
+
+
+def test_order_shares_count_the_draws_in_order() -> None:
+    """LSPI's runs dock always or never; every other learner's runs are alike.
+
+    Drawn one seed at a time, a draw is in order exactly when its LSPI run is the one at 1.0
+    (above Dyna-Q+PS+DE's 0.3 and level with LSPI+'s 1.0), half the draws; every other pair
+    is in order in every draw, Dyna-Q level with Dyna-Q+PS included.
+    """
+    level = {'q_learning': 0.1, 'dyna_q': 0.2, 'dyna_q_ps': 0.2, 'dyna_q_ps_de': 0.3,
+             'lspi_plus': 1.0}
+    runs = {n: np.full(10, v) for n, v in level.items()}
+    runs['lspi'] = np.array([0.0, 1.0] * 5)
+    chain, pairs = order_shares(runs, sample=1, draws=4000, seed=1)
+    assert chain == pytest.approx(0.5, abs=0.03)
+    assert pairs[:3] == [1.0, 1.0, 1.0] and pairs[4] == 1.0
+    assert pairs[3] == pytest.approx(chain)
+    assert len(pairs) == len(FIG5_ORDER) - 1
+    assert order_shares(runs, sample=1, draws=4000, seed=1) == (chain, pairs)
+
+
+def test_order_shares_refuse_a_missing_learner() -> None:
+    runs = {n: np.ones(3) for n, _ in FIG5_ORDER if n != 'dyna_q'}
+    with pytest.raises(ValueError, match='no runs of dyna_q'):
+        order_shares(runs)
 
 
 def write_runs(path, rows) -> None:
