@@ -152,11 +152,11 @@ class BinLevels:
     feature mixes a square on the left with one on the right. The finest level resolves what
     the data resolve; a cell no sample visited gets the value of the coarser bins around it.
     The default levels on the dock's box: Table IV's bins (10 deg x 0.2 m) and the side the
-    square is on (alpha < 0 or > 0) per 0.2 m of distance.
+    square is on (alpha < 0 or > 0) at any distance, what the policy mostly depends on.
     """
 
     def __init__(self, low: np.ndarray, high: np.ndarray,
-                 levels: tuple[tuple[int, ...], ...] = ((16, 15), (2, 15))) -> None:
+                 levels: tuple[tuple[int, ...], ...] = ((16, 15), (2, 1))) -> None:
         try:
             self.grids = [BinGrid(low, high, tuple(level)) for level in levels]
         except GridError as e:

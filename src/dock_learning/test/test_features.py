@@ -38,7 +38,7 @@ def test_paper_polynomial_is_eq3() -> None:
 @pytest.mark.parametrize('name, options, k', [
     ('poly', {}, 15), ('poly', {'degree': 2}, 6), ('rbf', {}, 64), ('tiles', {}, 8 * 63),
     ('tabular', {}, 272), ('tabular', {'reading': 'bins'}, 240), ('paper', {'order': 2}, 3),
-    ('bin_levels', {}, 240 + 30),
+    ('bin_levels', {}, 240 + 2),
 ])
 def test_bases_have_the_documented_size(name: str, options: dict, k: int) -> None:
     """Feature counts per action: monomials, centres + 1, tilings x tiles, grid cells."""
@@ -87,14 +87,23 @@ def test_tabular_bins_have_alpha_zero_as_an_edge() -> None:
     assert cell(0.1, 1.01) == cell(0.1, 1.19) != cell(0.1, 1.21)
 
 
-def test_bin_levels_add_the_side_of_the_square_per_distance_band() -> None:
-    """One bin of each level is active; the coarse level is shared by every bin on one side."""
+def test_bin_levels_add_the_side_of_the_square() -> None:
+    """One bin of each level is active; the side level is shared by a side at every distance.
+
+    It tells the two sides apart; a side level per distance band, asked for, tells the
+    distances apart too.
+    """
     basis = make_basis('bin_levels', LOW, HIGH)
-    psi = basis(np.radians([[3.0, 0.0], [37.0, 0.0], [-3.0, 0.0]]) + [0.0, 1.1])
+    psi = basis(np.radians([[3.0, 0.0], [37.0, 0.0], [3.0, 0.0], [-3.0, 0.0]])
+                + [[0.0, 1.1], [0.0, 1.1], [0.0, 2.7], [0.0, 1.1]])
     assert (psi.sum(axis=1) == 2).all()
     fine, side = psi[:, :240], psi[:, 240:]
-    assert (fine[0] != fine[1]).any() and (side[0] == side[1]).all()
-    assert (side[0] != side[2]).any()
+    assert (fine[0] != fine[1]).any() and (fine[0] != fine[2]).any()
+    assert (side[0] == side[1]).all() and (side[0] == side[2]).all()
+    assert (side[0] != side[3]).any()
+    per_band = make_basis('bin_levels', LOW, HIGH, levels=((16, 15), (2, 15)))
+    band = per_band(np.radians([[3.0, 0.0], [3.0, 0.0]]) + [[0.0, 1.1], [0.0, 2.7]])[:, 240:]
+    assert (band[0] != band[1]).any()  # the per-band level tells the distances apart
 
 
 def test_bad_grid_options_are_refused() -> None:
