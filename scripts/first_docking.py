@@ -59,7 +59,6 @@ def summarise(first: list[int | None], success: np.ndarray, g: np.ndarray, befor
             'perfect_after_at': expected_mean(rate, np.ones(at), before, at)}
 
 
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--algorithm', default='lspi_plus', help='learner (default: lspi_plus)')

@@ -64,11 +64,15 @@ def crossing_spread(success: np.ndarray, trials: Sequence[int], level: float = 0
                           never=float(np.mean(np.isinf(values))))
 
 
+def _holds(lower, upper, op: str | None):
+    """Whether lower < upper or lower <= upper, as op says; on numbers or arrays (elementwise)."""
+    return lower < upper if op == '<' else lower <= upper
+
+
 def in_order(values: Sequence[float], order: Sequence[tuple[str, str | None]] = FIG5_ORDER
              ) -> bool:
     """Whether values, one per learner of order, compare as order says ('<' or '<=')."""
-    return all(a < b if op == '<' else a <= b
-               for a, b, (_, op) in zip(values, values[1:], order))
+    return all(_holds(a, b, op) for a, b, (_, op) in zip(values, values[1:], order))
 
 
 def order_shares(at_trial: dict[str, np.ndarray], order: Sequence[tuple[str, str | None]]
@@ -92,10 +96,9 @@ def order_shares(at_trial: dict[str, np.ndarray], order: Sequence[tuple[str, str
         raise ValueError('every learner needs the same number of runs, at least one')
     rows = np.random.default_rng(seed).integers(0, values.shape[1], (draws, sample))
     means = values[:, rows].mean(axis=2)  # (learners, draws)
-    pairs = [np.mean(means[i] < means[i + 1] if op == '<' else means[i] <= means[i + 1])
-             for i, (_, op) in enumerate(order[:-1])]
-    chain = np.mean([in_order(m, order) for m in means.T])
-    return float(chain), [float(p) for p in pairs]
+    held = np.array([_holds(means[i], means[i + 1], op)
+                     for i, (_, op) in enumerate(order[:-1])])  # (pairs, draws)
+    return float(held.all(axis=0).mean()), [float(p) for p in held.mean(axis=1)]
 
 
 def read_runs(paths: Iterable[pathlib.Path]) -> dict[str, tuple[list[int], np.ndarray,
