@@ -28,8 +28,8 @@ from dock_learning.algorithms import PAPER_ALGORITHMS
 from dock_learning.experiment import (ExperimentConfig, FIG5_ENV_KWARGS, load_factory,
                                       run_experiment)
 from dock_learning.lstdq import lspi, lstdq
-from dock_sim.ceiling import ceiling, evaluate_policy, grid_ceiling, random_policy
-from dock_sim.world import Outcome
+from dock_sim.ceiling import Ceiling, ceiling, evaluate_policy, grid_ceiling, random_policy
+from dock_sim.world import Outcome, WorldConfig
 from dock_task.grids import GRID_READINGS
 from dock_task.starts import START_PRESETS
 from write_results import runtime_table
@@ -57,9 +57,14 @@ def lstdq_times(n: int = 10_000, k: int = 15) -> tuple[float, float]:
     return one, median_time(run, 5) / iterations
 
 
-def world_ceilings(config: ExperimentConfig) -> dict[str, dict[str, float]]:
-    """Per start preset: the optimal policy, each grid reading's best cell policy, random."""
-    out = {}
+def world_ceilings(config: ExperimentConfig
+                   ) -> tuple[dict[str, dict[str, float]], dict[str, tuple]]:
+    """Per start preset: the optimal policy, each grid reading's best cell policy, random.
+
+    Also each preset's env keywords, world and optimal policy as solved, for
+    resolution_ceilings.
+    """
+    out, optima = {}, {}
     for preset in START_PRESETS:
         kwargs = {**dict(config.env_kwargs), 'preset': preset}
         world = load_factory(config.env)(**kwargs).config
@@ -71,7 +76,8 @@ def world_ceilings(config: ExperimentConfig) -> dict[str, dict[str, float]]:
         entry['random policy'] = float(np.mean(
             evaluate_policy(random_policy(0), world, 20_000) == Outcome.DOCKED))
         out[preset] = entry
-    return out
+        optima[preset] = kwargs, world, best
+    return out, optima
 
 
 RESOLUTIONS = ((10.0, 0.2), (5.0, 0.2), (2.0, 0.2), (2.0, 0.1))
@@ -80,10 +86,11 @@ Table IV's spacing first, then finer ones. None as fine as the 1 deg x 0.02 m gr
 policy is solved on: the projection votes with that grid's points, one per cell there."""
 
 
-def resolution_ceilings(config: ExperimentConfig) -> dict:
-    """The best policy constant on bins of each of RESOLUTIONS, in the Fig. 5 world."""
-    world = load_factory(config.env)(**dict(config.env_kwargs)).config
-    best = ceiling(world)
+def resolution_ceilings(kwargs: dict, world: WorldConfig, best: Ceiling) -> dict:
+    """The best policy constant on bins of each of RESOLUTIONS, in one world of world_ceilings.
+
+    kwargs, world and best are that world's env keywords, config and optimal policy.
+    """
     rows = []
     for alpha_step, distance_step in RESOLUTIONS:
         found = grid_ceiling(world, 'bins', best.policy, alpha_step_deg=alpha_step,
@@ -91,7 +98,7 @@ def resolution_ceilings(config: ExperimentConfig) -> dict:
         rows.append({'alpha_step_deg': alpha_step, 'distance_step_m': distance_step,
                      'cells': int(found.table.size), 'projected': found.projected_success,
                      'best': found.success, 'ci95': found.ci95})
-    return {'world': dict(config.env_kwargs), 'optimal policy': best.success, 'rows': rows}
+    return {'world': kwargs, 'optimal policy': best.success, 'rows': rows}
 
 
 def timed(config: ExperimentConfig, jobs: int | None, scheduler: str | None
@@ -152,12 +159,12 @@ def main() -> None:
                   'summary': summary}
         print(runtime_table(record, os.cpu_count() or 1))
         print(f'wrote {write("learning", record)}')
-    ceilings = world_ceilings(config)
+    ceilings, optima = world_ceilings(config)
     print(table('Success rates of fixed policies (10,000 trials each; random: 20,000)',
                 ['world', *ceilings['vicinity']],
                 [[w, *e.values()] for w, e in ceilings.items()]))
     print(f'wrote {write("ceilings", ceilings)}')
-    resolution = resolution_ceilings(config)
+    resolution = resolution_ceilings(*optima[dict(FIG5_ENV_KWARGS)['preset']])
     print(table(f'Best policy constant on bins, by bin size, in the Fig. 5 world (optimal '
                 f'policy {resolution["optimal policy"]:.3f})',
                 ['alpha step (deg)', 'distance step (m)', 'cells', 'projected optimum',
