@@ -77,11 +77,14 @@ class Agent:
         return arr
 
     def act(self, obs: Any) -> int:
-        """Exploratory action: uniform with probability epsilon, else the best, ties at random."""
+        """Exploratory action: uniform with probability epsilon, else choose()'s."""
         obs = self.check_obs(obs)
         if self.rng.random() < self.config.epsilon:
             return int(self.rng.integers(self.n_actions))
-        scores = self.exploration_scores(obs)
+        return self.choose(self.exploration_scores(obs))
+
+    def choose(self, scores: np.ndarray) -> int:
+        """The action act() takes when it does not explore uniformly: the best, ties at random."""
         best = np.flatnonzero(scores == scores.max())
         return int(best[0] if best.size == 1 else self.rng.choice(best))
 

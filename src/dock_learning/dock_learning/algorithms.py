@@ -28,10 +28,14 @@ ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
         known_rewards=False, bootstrap=True, epsilon=0.0, dense_trials=50)),
     # Knows the task: plans with the env's declared reward function, learns the dynamics only.
     'lspi_plus_known_task': (ModelLspiPlus, ModelLspiPlusConfig()),
-    # Indicators of Table IV's bins (alpha = 0 an edge) and of the square's side per distance
-    # band; ridge 1 (a pseudo-sample) lets the coarse level speak where the bins have no data.
-    # Less random exploration than the paper's 0.4: random turns make the robot drift off.
-    'lspi': (Lspi, LspiConfig(basis='bin_levels', ridge=1.0, epsilon=0.2, late_trials=50)),
+    # Indicators of Table IV's bins (alpha = 0 an edge) and of the square's side at any
+    # distance; ridge 1 (a pseudo-sample) lets the side speak where the bins have no data.
+    # Boltzmann exploration at temperature 4, what delaying a -50 ending by one decision is
+    # worth (50 x (1 - 0.9) - 1): turns whose values differ by about that, as when only
+    # failures have been seen, are both tried, so a policy fitted to failing later does not
+    # keep the robot from docking (docs/algorithms.md).
+    'lspi': (Lspi, LspiConfig(basis='bin_levels', ridge=1.0, epsilon=0.0, temperature=4.0,
+                              late_trials=50)),
     'q_learning': (QLearning, QLearningConfig()),
     # The three Dyna learners plan alike: 5 expected updates per real step.
     'dyna_q': (DynaQ, DynaQConfig()),

@@ -28,6 +28,10 @@ class LspiConfig:
     """Discount per decision (the paper's 0.9)."""
     epsilon: float = 0.4
     """Probability of a uniformly random action while learning (the paper's 0.4)."""
+    temperature: float | None = None
+    """Otherwise the greedy action (None), or Boltzmann exploration: action a with probability
+    proportional to exp(Q(s, a) / temperature), so actions whose values differ by much less
+    than the temperature are tried about equally often."""
     basis: str = 'rbf'
     """State basis: paper (Eq. 3), poly, rbf, tiles or tabular (features.BASES)."""
     basis_options: tuple[tuple[str, Any], ...] = ()
@@ -54,6 +58,8 @@ class LspiConfig:
             raise ConfigError(f'epsilon must be in [0, 1], got {self.epsilon}')
         if self.max_iterations < 1:
             raise ConfigError(f'max_iterations must be >= 1, got {self.max_iterations}')
+        if self.temperature is not None and not self.temperature > 0:
+            raise ConfigError(f'temperature must be > 0 or None, got {self.temperature}')
         if self.ridge < 0 or self.tol <= 0:
             raise ConfigError('ridge must be >= 0 and tol > 0')
         if self.update_interval < 1 or self.late_interval < 1:
@@ -125,6 +131,12 @@ class Lspi(Agent):
 
     def exploration_scores(self, obs: np.ndarray) -> np.ndarray:
         return self.w.reshape(self.n_actions, self.k) @ self.psi_one(obs)
+
+    def choose(self, scores: np.ndarray) -> int:
+        if self.config.temperature is None:
+            return super().choose(scores)
+        weights = np.exp((scores - scores.max()) / self.config.temperature)
+        return int(self.rng.choice(self.n_actions, p=weights / weights.sum()))
 
     def learn(self, obs, action, reward, next_obs, terminated, truncated) -> None:
         psi = self.psi_one(obs)

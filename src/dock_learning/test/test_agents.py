@@ -78,6 +78,7 @@ def test_unknown_hyperparameter_is_a_clear_error() -> None:
 
 @pytest.mark.parametrize('field, value, message', [
     ('gamma', 1.5, 'gamma'), ('epsilon', -0.1, 'epsilon'), ('basis', 'fourier', 'unknown basis'),
+    ('temperature', 0.0, 'temperature must be > 0'),
 ])
 def test_bad_hyperparameters_are_refused(field: str, value, message: str) -> None:
     """Values out of range fail when the agent is made, naming the problem."""
@@ -103,6 +104,26 @@ def test_bad_transitions_are_refused(name: str) -> None:
     with pytest.raises(SampleError, match=r'shape \(n, 2\)'):
         agent.greedy_batch(s)
     assert agent.steps == 0
+
+
+def test_boltzmann_exploration_tries_actions_by_their_values() -> None:
+    """With a temperature, act() takes a with probability exp(Q(a) / T) / sum, else the best."""
+    obs, draws = np.array([0.1, 1.0]), 4000
+
+    def share_of_action_1(temperature, gap):
+        agent = make_agent('lspi', LOW, HIGH, 2, np.random.default_rng(0), epsilon=0.0,
+                           temperature=temperature)
+        psi = agent.basis(obs[None])[0]
+        agent.w[agent.k:] = gap * psi / (psi @ psi)  # Q(obs, 1) - Q(obs, 0) = gap
+        assert np.diff(agent.q_values(obs[None])[0])[0] == pytest.approx(gap)
+        return sum(agent.act(obs) for _ in range(draws)) / draws
+
+    # A gap of T ln 3 makes the better action 3 times as likely: 0.75.
+    assert share_of_action_1(4.0, 4.0 * math.log(3.0)) == pytest.approx(
+        0.75, abs=4 * math.sqrt(0.75 * 0.25 / draws))
+    # A docking's +100 against a failure's -50 is followed all but always.
+    assert share_of_action_1(4.0, 150.0) == 1.0
+    assert share_of_action_1(None, 1.0) == 1.0
 
 
 def test_lspi_updates_on_its_schedule(monkeypatch) -> None:
