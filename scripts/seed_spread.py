@@ -6,6 +6,9 @@ all its runs (dock_learning.spread). docs/results.md runs it on the Fig. 5 runs 
 and 20-39; `write_results.py` makes its table from the JSON this writes. With --order-at T it
 also draws the same seeds for the six learners of Fig. 5 and tells how often their means at
 trial T are in the paper's order, and each neighbouring pair (dock_learning.spread.FIG5_ORDER).
+With --share NAME:STATISTIC:TRIAL:LEVEL (repeatable) it tells, over the same draws, how often
+a learner's mean or median at a trial reaches a level, as a target asks
+(dock_learning.spread.level_share).
 """
 
 from __future__ import annotations
@@ -19,7 +22,8 @@ import dock_learning  # noqa: F401  (first: it keeps BLAS single-threaded, befor
 
 from dock_learning.algorithms import ALGORITHMS, label, PAPER_ALGORITHMS
 from dock_learning.experiment import trials_sustained
-from dock_learning.spread import crossing_spread, FIG5_ORDER, order_shares, read_runs
+from dock_learning.spread import (crossing_spread, FIG5_ORDER, level_share, order_shares,
+                                  read_runs, STATISTICS)
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -46,6 +50,33 @@ def ordering_at(runs: dict, trial: int, sample: int, draws: int) -> dict:
                                                           pairs)]}
 
 
+def share_of(runs: dict, spec: str, sample: int, draws: int) -> dict:
+    """level_share for one --share NAME:STATISTIC:TRIAL:LEVEL, with the figure over all runs."""
+    parts = spec.split(':')
+    if len(parts) != 4:
+        raise ValueError(f'--share {spec}: give NAME:STATISTIC:TRIAL:LEVEL, e.g. '
+                         'lspi:median:35:0.9')
+    name, statistic, trial_text, level_text = parts
+    if name not in runs:
+        raise ValueError(f'--share {spec}: no runs of {name}; the files have '
+                         f'{", ".join(sorted(runs))}')
+    if statistic not in STATISTICS:
+        raise ValueError(f'--share {spec}: the statistic must be one of '
+                         f'{", ".join(STATISTICS)}')
+    try:
+        trial, level = int(trial_text), float(level_text)
+    except ValueError:
+        raise ValueError(f'--share {spec}: TRIAL must be an integer and LEVEL a number') from None
+    trials, success, seeds = runs[name]
+    if trial not in trials:
+        raise ValueError(f'--share {spec}: {name} is evaluated at trials {trials[0]}, '
+                         f'{trials[1]}, ... {trials[-1]} only')
+    values = success[:, trials.index(trial)]
+    return {'learner': label(name), 'statistic': statistic, 'at': trial, 'level': level,
+            'runs': len(seeds), 'value': float(STATISTICS[statistic](values)),
+            'share': level_share(values, statistic, level, sample, draws)}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--runs', action='append', required=True, type=pathlib.Path,
@@ -56,6 +87,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--order-at', type=int, metavar='TRIAL',
                         help="also how often the Fig. 5 learners' means at this trial are in "
                              "the paper's order, over the same draws of seeds")
+    parser.add_argument('--share', action='append', default=[],
+                        metavar='NAME:STATISTIC:TRIAL:LEVEL',
+                        help="also how often a learner's mean or median at a trial reaches a "
+                             'level, over the same draws (repeatable; e.g. lspi:median:35:0.9)')
     parser.add_argument('--out', type=pathlib.Path,
                         default=ROOT / 'results' / 'fig5_spread.json')
     args = parser.parse_args(argv)
@@ -64,6 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         per_file = [read_runs([path]) for path in args.runs]
         ordering = None if args.order_at is None else ordering_at(
             everything, args.order_at, args.sample, args.draws)
+        shares = [share_of(everything, spec, args.sample, args.draws) for spec in args.share]
     except (OSError, ValueError, KeyError) as e:
         print(f'seed_spread: error: {e}', file=sys.stderr)
         return 2
@@ -94,6 +130,12 @@ def main(argv: list[str] | None = None) -> int:
               f'{ordering["share"]:.3f} of the draws; ' + ', '.join(
                   f'{p["lower"]} {p["op"]} {p["upper"]}: {p["share"]:.3f}'
                   for p in ordering['pairs']))
+    if shares:
+        record['shares'] = shares
+    for share in shares:
+        print(f'{share["learner"]} {share["statistic"]} at trial {share["at"]} >= '
+              f'{share["level"]}: {share["share"]:.3f} of the draws (all {share["runs"]} '
+              f'runs: {share["value"]:.3f})')
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(record, indent=1))
     print(f'wrote {args.out}')

@@ -12,7 +12,8 @@ markers `<!-- BEGIN name -->` and `<!-- END name -->` with tables made from
   its learners' table and the targets checked on it);
 - how far trials to 80% move with the seeds: scripts/seed_spread.py's JSON (--spread);
 - how often the paper's ordering at trial 100 holds on 20 seeds: scripts/seed_spread.py
-  --order-at's JSON (--ordering);
+  --order-at's JSON (--ordering), and how often a learner's mean or median reaches a
+  target's level there and in --spread's JSON (seed_spread.py --share);
 - LSPI+'s mean at trial 15 split into first dockings and learning after them:
   scripts/first_docking.py's JSON (--first-docking; another learner's beside it in the
   figure, --first-docking-beside);
@@ -188,6 +189,18 @@ def ordering_table(spread: dict[str, Any]) -> str:
              f'| share of {spread["draws"]} draws of {spread["sample"]} of the {o["runs"]} '
              'seeds | ' + ' | '.join(f'{p["share"]:.2f}' for p in o['pairs'])
              + f' | {o["share"]:.2f} |']
+    return '\n'.join(lines)
+
+
+def shares_table(spread: dict[str, Any]) -> str:
+    """seed_spread.py --share: how often a draw of seeds reaches each level asked for."""
+    runs = {share['runs'] for share in spread['shares']}
+    over = f'all {runs.pop()} seeds' if len(runs) == 1 else 'all the seeds'
+    lines = [f'| figure | over {over} | share of {spread["draws"]} draws of '
+             f'{spread["sample"]} seeds at the level or above |', '|---|---|---|']
+    for share in spread['shares']:
+        lines.append(f'| {share["learner"]} {share["statistic"]} at trial {share["at"]} >= '
+                     f'{share["level"]:g} | {share["value"]:.3f} | {share["share"]:.2f} |')
     return '\n'.join(lines)
 
 
@@ -396,12 +409,14 @@ def main(argv: list[str] | None = None) -> int:
         heldout = load_summary(heldout_path)[0]
         blocks.update(heldout=learner_table(heldout), heldout_targets=targets_table(heldout))
         figures['fig5_heldout.png'] = heldout
-    spread_path = pathlib.Path(args.spread)
-    if spread_path.exists():
-        blocks['spread'] = spread_table(json.loads(spread_path.read_text()))
-    ordering_path = pathlib.Path(args.ordering)
-    if ordering_path.exists():
-        blocks['ordering'] = ordering_table(json.loads(ordering_path.read_text()))
+    spread_path, ordering_path = pathlib.Path(args.spread), pathlib.Path(args.ordering)
+    for path, name, table in ((spread_path, 'spread', spread_table),
+                              (ordering_path, 'ordering', ordering_table)):
+        if path.exists():
+            spread = json.loads(path.read_text())
+            blocks[name] = table(spread)
+            if 'shares' in spread:
+                blocks[f'{name}_shares'] = shares_table(spread)
     ceilings_path = pathlib.Path(args.ceilings)
     ceilings = (json.loads(ceilings_path.read_text())['results'] if ceilings_path.exists()
                 else None)

@@ -185,6 +185,50 @@ def test_seed_spread_refuses_an_ordering_it_cannot_draw(tmp_path, capsys, drop, 
     assert not (tmp_path / 'o.json').exists()
 
 
+def test_seed_spread_shares_a_target_level_and_tables_it(tmp_path) -> None:
+    """--share: how often a draw's median or mean at a trial reaches a level.
+
+    LSPI's runs are at 0.95 or 0.85 by seed, so its median at 100 reaches 0.9 when two or
+    three of a draw's three runs are at 0.95, half the draws; LSPI+ is flat at 0.95, so its
+    mean always does.
+    """
+    seed_spread = script('seed_spread')
+    level = {'lspi': 0.85, 'lspi_plus': 0.95}
+    ordering_runs(tmp_path / 'a.csv', level, seeds=(0, 2))
+    ordering_runs(tmp_path / 'b.csv', {'lspi': 0.95, 'lspi_plus': 0.95}, seeds=(1, 3))
+    out = tmp_path / 'shares.json'
+    assert seed_spread.main(['--runs', str(tmp_path / 'a.csv'), '--runs', str(tmp_path / 'b.csv'),
+                             '--share', 'lspi:median:100:0.9', '--share', 'lspi_plus:mean:50:0.9',
+                             '--sample', '3', '--draws', '4000', '--out', str(out)]) == 0
+    shares = json.loads(out.read_text())['shares']
+    assert shares[0]['value'] == pytest.approx(0.9) and shares[0]['runs'] == 4
+    assert shares[0]['share'] == pytest.approx(0.5, abs=0.03)  # 2 or 3 of 3 at 0.95
+    assert shares[1]['share'] == 1.0
+    head, rule, lspi, lspi_plus = write_results.shares_table(json.loads(out.read_text())
+                                                             ).splitlines()
+    assert head.split('|')[2].strip() == 'over all 4 seeds'
+    assert 'share of 4000 draws of 3 seeds' in head
+    assert [c.strip() for c in lspi.split('|')[1:-1]][:2] == ['LSPI median at trial 100 >= 0.9',
+                                                              '0.900']
+    assert [c.strip() for c in lspi_plus.split('|')[1:-1]] == [
+        'LSPI+ mean at trial 50 >= 0.9', '0.950', '1.00']
+
+
+@pytest.mark.parametrize('share, message', [
+    ('lspi:median:35', 'give NAME:STATISTIC:TRIAL:LEVEL'),
+    ('dyna_q:mean:50:0.9', 'no runs of dyna_q; the files have lspi, lspi_plus'),
+    ('lspi:max:50:0.9', 'the statistic must be one of mean, median'),
+    ('lspi:mean:fifty:0.9', 'TRIAL must be an integer and LEVEL a number'),
+    ('lspi:mean:75:0.9', 'lspi is evaluated at trials 0, 50, ... 100 only'),
+])
+def test_seed_spread_refuses_a_share_it_cannot_draw(tmp_path, capsys, share, message) -> None:
+    ordering_runs(tmp_path / 'runs.csv', {'lspi': 0.5, 'lspi_plus': 0.9})
+    assert script('seed_spread').main(['--runs', str(tmp_path / 'runs.csv'), '--share', share,
+                                       '--out', str(tmp_path / 's.json')]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / 's.json').exists()
+
+
 def test_first_docking_tables_its_json(tmp_path) -> None:
     """scripts/first_docking.py follows the runs learning_trace follows, and is tabled.
 

@@ -6,7 +6,8 @@ Drawing 20 runs with replacement from all the runs there are (say seeds 0-39) an
 same figure of each draw's mean shows how far it moves from one set of 20 seeds to another:
 the range in which the middle 95% of the draws fall. The same draws of seeds, taken for every
 learner at once, tell how often the paper's ordering of the learners' means holds on a set of
-20 seeds (order_shares).
+20 seeds (order_shares), and how often a learner's mean or median reaches a target's level
+(level_share).
 """
 
 from __future__ import annotations
@@ -20,13 +21,16 @@ import numpy as np
 
 from dock_learning.experiment import trials_sustained
 
-__all__ = ['CrossingSpread', 'FIG5_ORDER', 'crossing_spread', 'in_order', 'order_shares',
-           'read_runs']
+__all__ = ['CrossingSpread', 'FIG5_ORDER', 'STATISTICS', 'crossing_spread', 'draw_rows',
+           'in_order', 'level_share', 'order_shares', 'read_runs']
 
 FIG5_ORDER = (('q_learning', '<'), ('dyna_q', '<='), ('dyna_q_ps', '<='), ('dyna_q_ps_de', '<'),
               ('lspi', '<='), ('lspi_plus', None))
 """The paper's ordering of the Fig. 5 means (Section V.C), lowest first: each learner and how
 it compares to the next (Q-learning < Dyna-Q <= Dyna-Q+PS <= Dyna-Q+PS+DE < LSPI <= LSPI+)."""
+
+STATISTICS = {'mean': np.mean, 'median': np.median}
+"""The figures of a set of seeds that the targets read, by name (level_share)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,8 +57,7 @@ def crossing_spread(success: np.ndarray, trials: Sequence[int], level: float = 0
     success = np.asarray(success, dtype=float)
     if success.ndim != 2 or success.shape[1] != len(trials) or not len(success):
         raise ValueError(f'success must be (runs, {len(trials)} points), got {success.shape}')
-    rng = np.random.default_rng(seed)
-    means = success[rng.integers(0, len(success), (draws, sample))].mean(axis=1)
+    means = success[draw_rows(len(success), sample, draws, seed)].mean(axis=1)
     crossed = [trials_sustained(trials, m, level) for m in means]
     # A draw that never crosses sorts after every trial count. The inverted CDF picks a
     # draw's own value, so each percentile is a trial count.
@@ -94,11 +97,32 @@ def order_shares(at_trial: dict[str, np.ndarray], order: Sequence[tuple[str, str
     values = np.array([np.asarray(at_trial[n], dtype=float) for n in names])
     if values.ndim != 2 or not values.shape[1]:
         raise ValueError('every learner needs the same number of runs, at least one')
-    rows = np.random.default_rng(seed).integers(0, values.shape[1], (draws, sample))
-    means = values[:, rows].mean(axis=2)  # (learners, draws)
+    means = values[:, draw_rows(values.shape[1], sample, draws, seed)].mean(axis=2)
     held = np.array([_holds(means[i], means[i + 1], op)
                      for i, (_, op) in enumerate(order[:-1])])  # (pairs, draws)
     return float(held.all(axis=0).mean()), [float(p) for p in held.mean(axis=1)]
+
+
+def draw_rows(runs: int, sample: int, draws: int, seed: int) -> np.ndarray:
+    """(draws, sample) run indices drawn with replacement: the same for the same arguments."""
+    return np.random.default_rng(seed).integers(0, runs, (draws, sample))
+
+
+def level_share(values: np.ndarray, statistic: str = 'mean', level: float = 0.9,
+                sample: int = 20, draws: int = 2000, seed: int = 0) -> float:
+    """How often a draw of `sample` runs has its statistic (STATISTICS) at `level` or above.
+
+    values holds one figure per run, say each seed's greedy success at one evaluation. With
+    the same number of runs, sample, draws and seed, the draws are order_shares': the same
+    sets of seeds.
+    """
+    if statistic not in STATISTICS:
+        raise ValueError(f'statistic must be one of {", ".join(STATISTICS)}, got {statistic!r}')
+    values = np.asarray(values, dtype=float)
+    if values.ndim != 1 or not len(values):
+        raise ValueError(f'values must be one figure per run, at least one, got {values.shape}')
+    figures = STATISTICS[statistic](values[draw_rows(len(values), sample, draws, seed)], axis=1)
+    return float(np.mean(figures >= level))
 
 
 def read_runs(paths: Iterable[pathlib.Path]) -> dict[str, tuple[list[int], np.ndarray,

@@ -1,11 +1,12 @@
-"""dock_learning.spread: the bootstrap of trials to 80% and of the ordering, reading runs.csv."""
+"""dock_learning.spread: bootstraps of trials to 80%, the ordering, a level; reading runs.csv."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from dock_learning.spread import crossing_spread, FIG5_ORDER, in_order, order_shares, read_runs
+from dock_learning.spread import (crossing_spread, draw_rows, FIG5_ORDER, in_order, level_share,
+                                  order_shares, read_runs)
 
 TRIALS = [0, 5, 10, 15, 20, 25]
 
@@ -80,6 +81,30 @@ def test_order_shares_refuse_a_missing_learner() -> None:
     runs = {n: np.ones(3) for n, _ in FIG5_ORDER if n != 'dyna_q'}
     with pytest.raises(ValueError, match='no runs of dyna_q'):
         order_shares(runs)
+
+
+def test_level_share_counts_the_draws_at_the_level() -> None:
+    """Runs at 0 or 1, half each: one run a draw reaches 0.9 half the time, mean or median.
+
+    Three runs a draw: the median is 1 when two or more of them are (1/2 of draws), the mean
+    reaches 0.9 only when all three are (1/8); a level of 0 every draw reaches.
+    """
+    values = np.array([0.0, 1.0] * 50)
+    assert level_share(values, 'median', 0.9, sample=1, draws=4000) == pytest.approx(0.5, abs=0.03)
+    assert level_share(values, 'median', 0.9, sample=3, draws=4000) == pytest.approx(0.5, abs=0.03)
+    assert level_share(values, 'mean', 0.9, sample=3, draws=4000) == pytest.approx(0.125, abs=0.02)
+    assert level_share(values, 'mean', 0.0, sample=3, draws=100) == 1.0
+    # The draws are order_shares': the same rows of seeds for the same arguments.
+    rows = draw_rows(100, 3, 4000, 0)
+    assert level_share(values, 'mean', 0.9, sample=3, draws=4000) == np.mean(
+        values[rows].mean(axis=1) >= 0.9)
+
+
+def test_level_share_refuses_what_it_cannot_draw() -> None:
+    with pytest.raises(ValueError, match="statistic must be one of mean, median, got 'max'"):
+        level_share(np.ones(3), 'max')
+    with pytest.raises(ValueError, match='one figure per run'):
+        level_share(np.ones((2, 3)))
 
 
 def write_runs(path, rows) -> None:
