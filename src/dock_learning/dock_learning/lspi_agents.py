@@ -29,9 +29,9 @@ class LspiConfig:
     epsilon: float = 0.4
     """Probability of a uniformly random action while learning (the paper's 0.4)."""
     temperature: float | None = None
-    """Otherwise the greedy action (None), or Boltzmann exploration: action a with probability
-    proportional to exp(Q(s, a) / temperature), so actions whose values differ by much less
-    than the temperature are tried about equally often."""
+    """When not uniform: the greedy action (None), or Boltzmann exploration, action a with
+    probability proportional to exp(Q(s, a) / temperature), so actions whose values differ by
+    much less than the temperature are tried about equally often."""
     basis: str = 'rbf'
     """State basis: paper (Eq. 3), poly, rbf, tiles or tabular (features.BASES)."""
     basis_options: tuple[tuple[str, Any], ...] = ()
