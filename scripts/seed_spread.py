@@ -28,17 +28,23 @@ from dock_learning.spread import (crossing_spread, FIG5_ORDER, level_share, orde
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
+def success_at(runs: dict, name: str, trial: int, option: str):
+    """Each run's success at one evaluation of read_runs' name; option names what asked."""
+    trials, success, _ = runs[name]
+    if trial not in trials:
+        raise ValueError(f'{option}: {name} is evaluated at trials {trials[0]}, {trials[1]}, '
+                         f'... {trials[-1]} only')
+    return success[:, trials.index(trial)]
+
+
 def ordering_at(runs: dict, trial: int, sample: int, draws: int) -> dict:
     """order_shares at one evaluation of read_runs' runs, with each learner's mean over all."""
     at_trial, seeds = {}, {}
     for name, _ in FIG5_ORDER:
         if name not in runs:
             raise ValueError(f'--order-at needs runs of every Fig. 5 learner; none of {name}')
-        trials, success, seeds[name] = runs[name]
-        if trial not in trials:
-            raise ValueError(f'--order-at {trial}: {name} is evaluated at trials {trials[0]}, '
-                             f'{trials[1]}, ... {trials[-1]} only')
-        at_trial[name] = success[:, trials.index(trial)]
+        seeds[name] = runs[name][2]
+        at_trial[name] = success_at(runs, name, trial, f'--order-at {trial}')
     if len({tuple(s) for s in seeds.values()}) > 1:
         raise ValueError('--order-at needs the same seeds for every learner')
     chain, pairs = order_shares(at_trial, FIG5_ORDER, sample, draws)
@@ -67,13 +73,9 @@ def share_of(runs: dict, spec: str, sample: int, draws: int) -> dict:
         trial, level = int(trial_text), float(level_text)
     except ValueError:
         raise ValueError(f'--share {spec}: TRIAL must be an integer and LEVEL a number') from None
-    trials, success, seeds = runs[name]
-    if trial not in trials:
-        raise ValueError(f'--share {spec}: {name} is evaluated at trials {trials[0]}, '
-                         f'{trials[1]}, ... {trials[-1]} only')
-    values = success[:, trials.index(trial)]
+    values = success_at(runs, name, trial, f'--share {spec}')
     return {'learner': label(name), 'statistic': statistic, 'at': trial, 'level': level,
-            'runs': len(seeds), 'value': float(STATISTICS[statistic](values)),
+            'runs': len(values), 'value': float(STATISTICS[statistic](values)),
             'share': level_share(values, statistic, level, sample, draws)}
 
 
