@@ -117,6 +117,11 @@ class Record:
         return next(p for p in self.graph.processes if p.name == name).log()
 
 
+EXACT = 5e-6
+"""What a rigid motion keeps of a ground truth's float32 (alpha, distance): a few float32 steps
+of d sin(alpha) or of d at 3 m."""
+
+
 def first_moves(truth: list[DockObservation]) -> tuple[str, float]:
     """How the robot first moved in a run of ground truths, and how far it went so.
 
@@ -128,6 +133,12 @@ def first_moves(truth: list[DockObservation]) -> tuple[str, float]:
     turn) of the run of steps of that kind it begins. ('still', 0) if the robot never moved.
     Driving forward at the start is left out: it is the trial's last command, in effect until
     the reset's first arrives (a reset never starts by driving forward).
+
+    A step that keeps d sin alpha exactly is straight even where it barely changes d: with the
+    square abeam (alpha near 90 deg) driving straight changes d only to second order, and a
+    step across the abeam line not at all, so d alone would call it a turn. A step from
+    90 - x to 90 + x deg keeping d is either motion (the two give the same alpha and d): it
+    goes on the run it is in, and before any run it is passed over.
     """
     kind, amount = 'still', 0.0
     for before, after in zip(truth, truth[1:]):
@@ -135,18 +146,66 @@ def first_moves(truth: list[DockObservation]) -> tuple[str, float]:
         forward = (before.distance * math.cos(before.alpha)
                    - after.distance * math.cos(after.alpha))
         turned = abs(math.remainder(after.alpha - before.alpha, math.tau))
-        if abs(after.distance - before.distance) <= 1e-4:
+        radial = abs(after.distance - before.distance)
+        straight = ('forward', forward) if forward > 0 else ('reverse', -forward)
+        if abs(lateral) <= EXACT and abs(forward) > EXACT and radial <= EXACT:
+            if kind == 'still':
+                continue
+            step, size = ('turn', turned) if kind == 'turn' else straight
+        elif abs(lateral) <= EXACT and abs(forward) > EXACT:
+            step, size = straight
+        elif radial <= 1e-4:
             step, size = ('turn', turned) if turned > 1e-4 else ('still', 0.0)
         elif abs(lateral) < 0.002:
-            step, size = ('forward', forward) if forward > 0 else ('reverse', -forward)
+            step, size = straight
         else:
-            step, size = 'arc', abs(after.distance - before.distance)
+            step, size = 'arc', radial
         if step == 'still' or (kind == 'still' and step in ('forward', 'arc')):
             continue
         if kind not in ('still', step):
             break
         kind, amount = step, amount + size
     return kind, amount
+
+
+def truth_along(points: list[tuple[float, float]]) -> list[DockObservation]:
+    """Ground truths of the square at these (x, y) in the robot's frame, as float32 fields."""
+    out = []
+    for x, y in points:
+        msg = DockObservation()
+        msg.alpha, msg.distance = math.atan2(y, x), math.hypot(x, y)
+        out.append(msg)
+    return out
+
+
+@pytest.mark.parametrize('x0', [-0.047, -0.005, 0.3])
+def test_first_moves_reads_a_straight_reverse_with_the_square_abeam(x0: float) -> None:
+    """Backing off 0.3 m from a square behind, beside or ahead of the robot reads as 0.3 m.
+
+    From x0 = -0.047 (alpha 98.7 deg at 0.31 m, where a trial had ended) the reverse crosses
+    the abeam line, and from -0.005 one 0.01 m step straddles it, d the same before and
+    after: both were once read as a turn, ending the reverse after 0.04 m.
+    """
+    y = 0.306
+    ahead = truth_along([(x0 - 0.01 * k, y) for k in range(3)])  # the trial's last command
+    back = truth_along([(x0 - 0.02 + 0.01 * k, y) for k in range(31)])
+    assert first_moves(ahead + back) == ('reverse', pytest.approx(0.3, abs=1e-5))
+
+
+@pytest.mark.parametrize('step_deg, first_deg, turned_deg', [
+    (2.0, 80.0, 20.0),   # steps on either side of the abeam line
+    (10.0, 75.0, 30.0),  # the search's 10 deg steps, one from 85 to 95 deg
+    (10.0, 85.0, 20.0),  # the same turn begun on that step, which is passed over
+])
+def test_first_moves_reads_a_turn_in_place_by_the_square_abeam(
+        step_deg: float, first_deg: float, turned_deg: float) -> None:
+    """A search turn past alpha = 90 deg reads as a turn, never as a drive."""
+    d = 0.8
+    angles = [math.radians(first_deg + step_deg * k) for k in range(4 if step_deg > 5 else 11)]
+    kind, amount = first_moves(truth_along([(d * math.cos(a), d * math.sin(a))
+                                            for a in angles]))
+    assert kind == 'turn'
+    assert amount == pytest.approx(math.radians(turned_deg), abs=1e-5)
 
 
 def trigger(graph: Graph, service: str) -> Callable[[], Trigger.Response]:
