@@ -23,11 +23,13 @@ from typing import Callable, Iterator
 
 import numpy as np
 import pytest
+from builtin_interfaces.msg import Time as TimeMsg
 from dock_interfaces.msg import DockObservation, Transition, TrialEvent
 from dock_learning.reset import ResetConfig
 from dock_ros.qos import TRIAL_QOS
 from dock_sim.bringup import launch_file
 from dock_sim.launch_xml import find_package_share, load_launch
+from dock_sim.ros_conversions import observation_msg
 from dock_sim.serial_relay import SerialRelay
 from dock_task.starts import START_PRESETS
 from geometry_msgs.msg import Twist
@@ -148,12 +150,13 @@ def first_moves(truth: list[DockObservation]) -> tuple[str, float]:
         turned = abs(math.remainder(after.alpha - before.alpha, math.tau))
         radial = abs(after.distance - before.distance)
         straight = ('forward', forward) if forward > 0 else ('reverse', -forward)
-        if abs(lateral) <= EXACT and abs(forward) > EXACT and radial <= EXACT:
-            if kind == 'still':
-                continue
-            step, size = ('turn', turned) if kind == 'turn' else straight
-        elif abs(lateral) <= EXACT and abs(forward) > EXACT:
-            step, size = straight
+        if abs(lateral) <= EXACT and abs(forward) > EXACT:
+            if radial <= EXACT:  # either motion: the run it is in
+                if kind == 'still':
+                    continue
+                step, size = ('turn', turned) if kind == 'turn' else straight
+            else:
+                step, size = straight
         elif radial <= 1e-4:
             step, size = ('turn', turned) if turned > 1e-4 else ('still', 0.0)
         elif abs(lateral) < 0.002:
@@ -169,13 +172,9 @@ def first_moves(truth: list[DockObservation]) -> tuple[str, float]:
 
 
 def truth_along(points: list[tuple[float, float]]) -> list[DockObservation]:
-    """Ground truths of the square at these (x, y) in the robot's frame, as float32 fields."""
-    out = []
-    for x, y in points:
-        msg = DockObservation()
-        msg.alpha, msg.distance = math.atan2(y, x), math.hypot(x, y)
-        out.append(msg)
-    return out
+    """Ground truths of the square at these (x, y) in the robot's frame, as sim_node makes them."""
+    return [observation_msg(math.atan2(y, x), math.hypot(x, y), True, TimeMsg())
+            for x, y in points]
 
 
 @pytest.mark.parametrize('x0', [-0.047, -0.005, 0.3])
