@@ -18,6 +18,10 @@ model built from all experience, but builds the model so that it generalises:
   transition that landed closest, found on the way as a real trial would end, and, where that
   ended a trial, a reward blended between the nearest real ending and the nearest ending of
   another reward (LandingMap).
+- Exploration before the goal is found (learned outcomes, `lsq_explorer`): while every
+  ending seen has had the same reward, the model holds only failures and its plan can only
+  put the end off; every other learning trial then follows model-free LSPI fitted to the
+  same samples (Table III's LSQ step), whose basis generalises a failure by the square's side.
 - Solution: the model's Bellman equations on a fine grid with multilinear interpolation
   between grid points, an averager (Gordon 1995), so value iteration converges; warm-started
   from the previous solution, it needs few sweeps after each trial.
@@ -38,7 +42,7 @@ from scipy.spatial import cKDTree
 
 from dock_learning.agent import Agent
 from dock_learning.errors import ConfigError
-from dock_learning.lspi_agents import SampleStore
+from dock_learning.lspi_agents import Lspi, LspiConfig, SampleStore
 
 __all__ = ['LandingMap', 'ModelLspiPlus', 'ModelLspiPlusConfig', 'RewardModel', 'cell_weights',
            'interpolation_weights', 'kd_tree', 'local_linear_steps', 'multilinear',
@@ -88,6 +92,15 @@ class ModelLspiPlusConfig:
     outcome_raster: tuple[int, ...] = (161, 151)
     """With learned outcomes: points per dimension of the raster on which the nearest real
     landing is looked up (1 deg x 0.02 m on the dock's box)."""
+    lsq_explorer: bool = False
+    """With learned outcomes, while every ending seen has had one reward (on the dock: no
+    docking yet): the 1st, 3rd, 5th ... learning trial act on the greedy policy of model-free
+    LSPI over the same samples instead of on the model (see the module). greedy() stays the
+    model's."""
+    lsq_basis: str = 'bin_levels'
+    """That LSPI's state basis (features.BASES): the `lspi` learner's."""
+    lsq_ridge: float = 1.0
+    """That LSPI's ridge: the `lspi` learner's."""
     blend_endings: bool = True
     """With learned outcomes: a terminal landing's reward blended between the nearest real
     ending and the nearest ending of another reward, by distance (LandingMap); False: the
@@ -339,6 +352,16 @@ class ModelLspiPlus(Agent):
         self.q = np.zeros((len(self.nodes), n_actions))
         self.v_act, self.q_act = self.v, self.q
         self.sweeps = 0
+        self.lsq = (Lspi(LspiConfig(gamma=config.gamma, epsilon=0.0, basis=config.lsq_basis,
+                                    ridge=config.lsq_ridge, update_interval=1),
+                         low, high, n_actions, rng)
+                    if config.lsq_explorer and self.reward_model is None else None)
+        self.ending_rewards: set[float] = set()
+        """The rewards of the endings seen so far."""
+
+    def one_kind_of_ending(self) -> bool:
+        """Whether the LSPI explorer is on: every ending seen so far had the same reward."""
+        return self.lsq is not None and len(self.ending_rewards) < 2
 
     def scale(self, states: np.ndarray) -> np.ndarray:
         return (np.atleast_2d(states) - self.low) / (self.high - self.low)
@@ -351,8 +374,17 @@ class ModelLspiPlus(Agent):
     def q_values(self, states: np.ndarray) -> np.ndarray:
         return self.interpolate(self.q, states)
 
+    def act(self, obs) -> int:
+        if self.one_kind_of_ending() and self.trials % 2 == 0:
+            return self.lsq.act(obs)
+        return super().act(obs)
+
     def learn(self, obs, action, reward, next_obs, terminated, truncated) -> None:
         self.samples.add(s=obs, a=action, r=reward, s_next=next_obs, absorbing=terminated)
+        if self.one_kind_of_ending():
+            self.lsq.learn(obs, action, reward, next_obs, terminated, truncated)
+        if terminated:
+            self.ending_rewards.add(reward)
 
     def end_trial(self) -> None:
         super().end_trial()
@@ -362,6 +394,8 @@ class ModelLspiPlus(Agent):
             c.late_interval if late else c.plan_interval) == 0
         if self.samples.n and due:
             self.plan()
+        if self.one_kind_of_ending():
+            self.lsq.end_trial()
 
     def model(self, rows: np.ndarray | None = None, landings: LandingMap | None = None
               ) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
@@ -588,11 +622,21 @@ class ModelLspiPlus(Agent):
         return v, q.reshape(self.n_actions, n).T.copy()
 
     def state_arrays(self) -> dict[str, np.ndarray]:
+        # While the explorer is on, its samples are all of this learner's: only its weights
+        # are saved. Once off, it is never used again.
+        explorer = {'lsq_w': self.lsq.w} if self.one_kind_of_ending() else {}
         return {'v': self.v, 'q': self.q, 'v_act': self.v_act, 'q_act': self.q_act,
-                **{f'sample_{k}': x for k, x in self.samples.arrays().items()}}
+                **explorer, **{f'sample_{k}': x for k, x in self.samples.arrays().items()}}
 
     def set_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
         self.v, self.q = arrays['v'].copy(), arrays['q'].copy()
         self.v_act, self.q_act = arrays['v_act'].copy(), arrays['q_act'].copy()
         self.samples.set_arrays({k[len('sample_'):]: x for k, x in arrays.items()
                                  if k.startswith('sample_')})
+        s = self.samples
+        self.ending_rewards = set(s.view('r')[s.view('absorbing')].tolist())
+        if self.one_kind_of_ending():
+            self.lsq.w = arrays['lsq_w'].copy()
+            for row in zip(s.view('s'), s.view('a'), s.view('r'), s.view('s_next'),
+                           s.view('absorbing')):
+                self.lsq.learn(*row, False)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dock_learning.algorithms import make_agent
+from dock_learning.algorithms import load_agent, make_agent
 from dock_learning.errors import ConfigError
 from dock_learning.model_based import (LandingMap, local_linear_steps, multilinear,
                                        solve_small)
@@ -386,3 +386,102 @@ def test_a_resampled_landing_map_is_the_map_of_the_resample(blend: bool) -> None
     assert not np.array_equal(resampled.reward, full.reward)
     np.testing.assert_array_equal(resampled.reward, direct.reward)
     np.testing.assert_array_equal(resampled.end, direct.end)
+
+
+def corridor_trial(agent, rng: np.random.Generator, fail_all: bool = False) -> list[int]:
+    """One trial of the corridor (corridor_rewards) from a random x at y = 0.85; its actions.
+
+    fail_all: every ending is -5, as in a world where the robot has not docked yet.
+    """
+    s = np.array([rng.uniform(0.2, 0.8), 0.85])
+    actions = []
+    for _ in range(12):
+        a = agent.act(s)
+        actions.append(a)
+        s2 = s + [0.1 if a else -0.1, -0.1] + rng.normal(0.0, 0.01, 2)
+        reward, ended = (x.item() for x in corridor_rewards(s2[None]))
+        if fail_all and ended:
+            reward = -5.0
+        agent.observe(s, a, reward, s2, ended)
+        s = s2
+        if ended:
+            break
+    agent.end_trial()
+    return actions
+
+
+def test_before_a_second_kind_of_ending_every_other_trial_follows_lspi() -> None:
+    """With only failures seen, odd trials follow LSPI, even ones the bootstrap model.
+
+    Trials 1, 3, 5 ... act on model-free LSPI over the same samples, trials 2, 4 ... on the
+    bootstrap model; greedy() is the model's throughout.
+    """
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(5), grid_points=(6, 6))
+    assert agent.lsq is not None and agent.one_kind_of_ending()
+    rng = np.random.default_rng(6)
+    for _ in range(6):
+        corridor_trial(agent, rng, fail_all=True)
+    assert agent.one_kind_of_ending() and agent.ending_rewards == {-5.0}
+    assert agent.lsq.samples.n == agent.samples.n
+    states = np.stack(np.meshgrid(np.linspace(0.05, 0.95, 10), np.linspace(0.15, 0.85, 8)),
+                      axis=-1).reshape(-1, 2)
+    lsq = np.array([agent.lsq.exploration_scores(s) for s in states])
+    model = np.array([agent.exploration_scores(s) for s in states])
+    # States where both choices are strict and differ tell the two policies apart.
+    strict = (np.abs(lsq[:, 0] - lsq[:, 1]) > 1e-9) & (np.abs(model[:, 0] - model[:, 1]) > 1e-9)
+    differ = strict & (lsq.argmax(axis=1) != model.argmax(axis=1))
+    assert differ.any()
+    for trials, expected in ((6, lsq), (7, model)):
+        agent.trials = trials
+        assert [agent.act(s) for s in states[differ]] == list(expected[differ].argmax(axis=1))
+    np.testing.assert_array_equal(agent.greedy_batch(states),
+                                  agent.interpolate(agent.q, states).argmax(axis=1))
+
+
+def test_after_a_second_kind_of_ending_every_trial_follows_the_model() -> None:
+    """A docking ends the LSPI trials: act() is the bootstrap model's, and LSPI learns no more."""
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(5), grid_points=(6, 6))
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        corridor_trial(agent, rng, fail_all=True)
+    agent.observe(np.array([0.5, 0.15]), 0, 10.0, np.array([0.45, 0.05]), True)
+    agent.end_trial()
+    assert not agent.one_kind_of_ending() and agent.ending_rewards == {-5.0, 10.0}
+    fed = agent.lsq.samples.n
+    corridor_trial(agent, rng)
+    assert agent.lsq.samples.n == fed < agent.samples.n
+    agent.trials = 10
+    s = np.array([0.3, 0.5])
+    assert agent.act(s) == int(np.argmax(agent.interpolate_one(agent.q_act, s)))
+
+
+def test_only_lspi_plus_explores_with_lspi() -> None:
+    """Neither the known-task variant nor lspi_plus_learned has the LSPI explorer.
+
+    The first has the reward function to aim with; the second is the earlier learner unchanged.
+    """
+    known = make_agent('lspi_plus_known_task', LOW, HIGH, 2, np.random.default_rng(0),
+                       corridor_rewards, grid_points=(4, 4))
+    learned = make_agent('lspi_plus_learned', LOW, HIGH, 2, np.random.default_rng(0),
+                         grid_points=(4, 4))
+    for agent in (known, learned):
+        assert agent.lsq is None and not agent.one_kind_of_ending()
+
+
+def test_a_saved_lspi_plus_keeps_its_lspi_explorer(tmp_path) -> None:
+    """Saved and loaded before its first docking, LSPI+ keeps its LSPI explorer exactly.
+
+    The loaded learner has the same LSPI weights and samples and acts as the original does.
+    """
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(5), grid_points=(6, 6))
+    rng = np.random.default_rng(8)
+    for _ in range(4):
+        corridor_trial(agent, rng, fail_all=True)
+    agent.save(tmp_path / 'a.npz')
+    loaded = load_agent(tmp_path / 'a.npz')
+    assert loaded.one_kind_of_ending() and loaded.ending_rewards == agent.ending_rewards
+    np.testing.assert_array_equal(loaded.lsq.w, agent.lsq.w)
+    for name in ('s', 'a', 'r', 's_next', 'absorbing', 'psi', 'psi_next'):
+        np.testing.assert_array_equal(loaded.lsq.samples.view(name), agent.lsq.samples.view(name))
+    assert ([corridor_trial(loaded, np.random.default_rng(9), True) for _ in range(3)]
+            == [corridor_trial(agent, np.random.default_rng(9), True) for _ in range(3)])
