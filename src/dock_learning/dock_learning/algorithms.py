@@ -23,8 +23,8 @@ ALGORITHMS: dict[str, tuple[type[Agent], Any]] = {
     # The paper's information: learns the rewards and the dynamics (never given the reward
     # function). It explores by acting on a bootstrap resample's model alone (no epsilon),
     # drawn anew after every trial up to 50: each resample is another guess of where docking
-    # lies (docs/results.md measures both choices). Until it has docked, every other trial
-    # follows the `lspi` learner's policy over the same samples instead (lsq_explorer).
+    # lies (docs/results.md measures both choices). Until it has docked, every other one of
+    # its first 20 trials follows greedy LSPI over the same samples instead (lsq_explorer).
     'lspi_plus': (ModelLspiPlus, ModelLspiPlusConfig(
         known_rewards=False, bootstrap=True, epsilon=0.0, dense_trials=50, lsq_explorer=True)),
     # Knows the task: plans with the env's declared reward function, learns the dynamics only.

@@ -20,8 +20,9 @@ model built from all experience, but builds the model so that it generalises:
   another reward (LandingMap).
 - Exploration before the goal is found (learned outcomes, `lsq_explorer`): while every
   ending seen has had the same reward, the model holds only failures and its plan can only
-  put the end off; every other learning trial then follows model-free LSPI fitted to the
-  same samples (Table III's LSQ step), whose basis generalises a failure by the square's side.
+  put the end off; every other learning trial of the first 20 then follows model-free LSPI
+  fitted to the same samples (Table III's LSQ step), whose basis generalises a failure by the
+  square's side.
 - Solution: the model's Bellman equations on a fine grid with multilinear interpolation
   between grid points, an averager (Gordon 1995), so value iteration converges; warm-started
   from the previous solution, it needs few sweeps after each trial.
@@ -94,9 +95,13 @@ class ModelLspiPlusConfig:
     landing is looked up (1 deg x 0.02 m on the dock's box)."""
     lsq_explorer: bool = False
     """With learned outcomes, while every ending seen has had one reward (on the dock: no
-    docking yet): the 1st, 3rd, 5th ... learning trial act on the greedy policy of model-free
-    LSPI over the same samples instead of on the model (see the module). greedy() stays the
-    model's."""
+    docking yet), the 1st, 3rd, 5th ... learning trial act on the greedy policy of model-free
+    LSPI over the same samples instead of on the model (see the module); greedy() stays the
+    model's ..."""
+    lsq_trials: int = 20
+    """... within the first this many learning trials at most. A seed not docked by then is
+    one whose LSPI policy has settled on putting the end off, and the bootstrap model alone
+    then finds the goal sooner (docs/algorithms.md)."""
     lsq_basis: str = 'bin_levels'
     """That LSPI's state basis (features.BASES): the `lspi` learner's."""
     lsq_ridge: float = 1.0
@@ -359,9 +364,10 @@ class ModelLspiPlus(Agent):
         self.ending_rewards: set[float] = set()
         """The rewards of the endings seen so far."""
 
-    def one_kind_of_ending(self) -> bool:
-        """Whether the LSPI explorer is on: every ending seen so far had the same reward."""
-        return self.lsq is not None and len(self.ending_rewards) < 2
+    def explorer_on(self) -> bool:
+        """Whether the LSPI explorer acts and learns (one ending reward yet, early trials)."""
+        return (self.lsq is not None and len(self.ending_rewards) < 2
+                and self.trials < self.config.lsq_trials)
 
     def scale(self, states: np.ndarray) -> np.ndarray:
         return (np.atleast_2d(states) - self.low) / (self.high - self.low)
@@ -375,13 +381,13 @@ class ModelLspiPlus(Agent):
         return self.interpolate(self.q, states)
 
     def act(self, obs) -> int:
-        if self.one_kind_of_ending() and self.trials % 2 == 0:
+        if self.explorer_on() and self.trials % 2 == 0:
             return self.lsq.act(obs)
         return super().act(obs)
 
     def learn(self, obs, action, reward, next_obs, terminated, truncated) -> None:
         self.samples.add(s=obs, a=action, r=reward, s_next=next_obs, absorbing=terminated)
-        if self.one_kind_of_ending():
+        if self.explorer_on():
             self.lsq.learn(obs, action, reward, next_obs, terminated, truncated)
         if terminated:
             self.ending_rewards.add(reward)
@@ -394,7 +400,7 @@ class ModelLspiPlus(Agent):
             c.late_interval if late else c.plan_interval) == 0
         if self.samples.n and due:
             self.plan()
-        if self.one_kind_of_ending():
+        if self.explorer_on():
             self.lsq.end_trial()
 
     def model(self, rows: np.ndarray | None = None, landings: LandingMap | None = None
@@ -624,7 +630,7 @@ class ModelLspiPlus(Agent):
     def state_arrays(self) -> dict[str, np.ndarray]:
         # While the explorer is on, its samples are all of this learner's: only its weights
         # are saved. Once off, it is never used again.
-        explorer = {'lsq_w': self.lsq.w} if self.one_kind_of_ending() else {}
+        explorer = {'lsq_w': self.lsq.w} if self.explorer_on() else {}
         return {'v': self.v, 'q': self.q, 'v_act': self.v_act, 'q_act': self.q_act,
                 **explorer, **{f'sample_{k}': x for k, x in self.samples.arrays().items()}}
 
@@ -635,7 +641,7 @@ class ModelLspiPlus(Agent):
                                  if k.startswith('sample_')})
         s = self.samples
         self.ending_rewards = set(s.view('r')[s.view('absorbing')].tolist())
-        if self.one_kind_of_ending():
+        if self.explorer_on():
             self.lsq.w = arrays['lsq_w'].copy()
             for row in zip(s.view('s'), s.view('a'), s.view('r'), s.view('s_next'),
                            s.view('absorbing')):

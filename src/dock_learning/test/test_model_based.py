@@ -417,11 +417,11 @@ def test_before_a_second_kind_of_ending_every_other_trial_follows_lspi() -> None
     bootstrap model; greedy() is the model's throughout.
     """
     agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(5), grid_points=(6, 6))
-    assert agent.lsq is not None and agent.one_kind_of_ending()
+    assert agent.lsq is not None and agent.explorer_on()
     rng = np.random.default_rng(6)
     for _ in range(6):
         corridor_trial(agent, rng, fail_all=True)
-    assert agent.one_kind_of_ending() and agent.ending_rewards == {-5.0}
+    assert agent.explorer_on() and agent.ending_rewards == {-5.0}
     assert agent.lsq.samples.n == agent.samples.n
     states = np.stack(np.meshgrid(np.linspace(0.05, 0.95, 10), np.linspace(0.15, 0.85, 8)),
                       axis=-1).reshape(-1, 2)
@@ -446,7 +446,7 @@ def test_after_a_second_kind_of_ending_every_trial_follows_the_model() -> None:
         corridor_trial(agent, rng, fail_all=True)
     agent.observe(np.array([0.5, 0.15]), 0, 10.0, np.array([0.45, 0.05]), True)
     agent.end_trial()
-    assert not agent.one_kind_of_ending() and agent.ending_rewards == {-5.0, 10.0}
+    assert not agent.explorer_on() and agent.ending_rewards == {-5.0, 10.0}
     fed = agent.lsq.samples.n
     corridor_trial(agent, rng)
     assert agent.lsq.samples.n == fed < agent.samples.n
@@ -465,7 +465,7 @@ def test_only_lspi_plus_explores_with_lspi() -> None:
     learned = make_agent('lspi_plus_learned', LOW, HIGH, 2, np.random.default_rng(0),
                          grid_points=(4, 4))
     for agent in (known, learned):
-        assert agent.lsq is None and not agent.one_kind_of_ending()
+        assert agent.lsq is None and not agent.explorer_on()
 
 
 def test_a_saved_lspi_plus_keeps_its_lspi_explorer(tmp_path) -> None:
@@ -479,9 +479,27 @@ def test_a_saved_lspi_plus_keeps_its_lspi_explorer(tmp_path) -> None:
         corridor_trial(agent, rng, fail_all=True)
     agent.save(tmp_path / 'a.npz')
     loaded = load_agent(tmp_path / 'a.npz')
-    assert loaded.one_kind_of_ending() and loaded.ending_rewards == agent.ending_rewards
+    assert loaded.explorer_on() and loaded.ending_rewards == agent.ending_rewards
     np.testing.assert_array_equal(loaded.lsq.w, agent.lsq.w)
     for name in ('s', 'a', 'r', 's_next', 'absorbing', 'psi', 'psi_next'):
         np.testing.assert_array_equal(loaded.lsq.samples.view(name), agent.lsq.samples.view(name))
     assert ([corridor_trial(loaded, np.random.default_rng(9), True) for _ in range(3)]
             == [corridor_trial(agent, np.random.default_rng(9), True) for _ in range(3)])
+
+
+def test_the_lspi_explorer_stops_after_lsq_trials_without_a_docking() -> None:
+    """Past lsq_trials learning trials the explorer neither acts nor learns, docked or not."""
+    agent = make_agent('lspi_plus', LOW, HIGH, 2, np.random.default_rng(5), grid_points=(6, 6),
+                       lsq_trials=4)
+    rng = np.random.default_rng(10)
+    for _ in range(4):
+        assert agent.explorer_on()
+        corridor_trial(agent, rng, fail_all=True)
+    assert not agent.explorer_on() and agent.ending_rewards == {-5.0}
+    fed = agent.lsq.samples.n
+    assert fed == agent.samples.n
+    corridor_trial(agent, rng, fail_all=True)
+    assert agent.lsq.samples.n == fed < agent.samples.n
+    s = np.array([0.3, 0.5])
+    agent.trials = 6
+    assert agent.act(s) == int(np.argmax(agent.interpolate_one(agent.q_act, s)))
