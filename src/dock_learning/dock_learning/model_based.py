@@ -21,8 +21,8 @@ model built from all experience, but builds the model so that it generalises:
 - Exploration before the goal is found (learned outcomes, `lsq_explorer`): while every
   ending seen has had the same reward, the model holds only failures and its plan can only
   put the end off; every other learning trial of the first 20 then follows model-free LSPI
-  fitted to the same samples (Table III's LSQ step), whose basis generalises a failure by the
-  square's side.
+  fitted to the same samples (Table III's LSQ step), whose basis carries a failure to every
+  state with the square on the same side.
 - Solution: the model's Bellman equations on a fine grid with multilinear interpolation
   between grid points, an averager (Gordon 1995), so value iteration converges; warm-started
   from the previous solution, it needs few sweeps after each trial.
@@ -99,9 +99,9 @@ class ModelLspiPlusConfig:
     LSPI over the same samples instead of on the model (see the module); greedy() stays the
     model's ..."""
     lsq_trials: int = 20
-    """... within the first this many learning trials at most. A seed not docked by then is
-    one whose LSPI policy has settled on putting the end off, and the bootstrap model alone
-    then finds the goal sooner (docs/algorithms.md)."""
+    """... within the first this many learning trials at most: a seed not docked by then may
+    be one whose LSPI policy has settled on putting the end off, as one of seeds 40-139 was,
+    and the bootstrap model alone then found the goal (docs/algorithms.md)."""
     lsq_basis: str = 'bin_levels'
     """That LSPI's state basis (features.BASES): the `lspi` learner's."""
     lsq_ridge: float = 1.0
