@@ -628,9 +628,9 @@ class ModelLspiPlus(Agent):
         return v, q.reshape(self.n_actions, n).T.copy()
 
     def state_arrays(self) -> dict[str, np.ndarray]:
-        # While the explorer is on, its samples are all of this learner's: only its weights
-        # are saved. Once off, it is never used again.
-        explorer = {'lsq_w': self.lsq.w} if self.explorer_on() else {}
+        # Once off, the explorer is never used again: saved only while on.
+        explorer = ({f'lsq_{k}': x for k, x in self.lsq.state_arrays().items()}
+                    if self.explorer_on() else {})
         return {'v': self.v, 'q': self.q, 'v_act': self.v_act, 'q_act': self.q_act,
                 **explorer, **{f'sample_{k}': x for k, x in self.samples.arrays().items()}}
 
@@ -642,7 +642,5 @@ class ModelLspiPlus(Agent):
         s = self.samples
         self.ending_rewards = set(s.view('r')[s.view('absorbing')].tolist())
         if self.explorer_on():
-            self.lsq.w = arrays['lsq_w'].copy()
-            for row in zip(s.view('s'), s.view('a'), s.view('r'), s.view('s_next'),
-                           s.view('absorbing')):
-                self.lsq.learn(*row, False)
+            self.lsq.set_state_arrays({k[len('lsq_'):]: x for k, x in arrays.items()
+                                       if k.startswith('lsq_')})
